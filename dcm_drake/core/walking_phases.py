@@ -1,0 +1,109 @@
+"""The walking phases of the state machine (Section IV-C, Fig. 8) and their timing.
+
+``Stance -> Initial Transfer -> (Single Support -> Double Support) x N -> Stance``.
+Step ``k`` (1-based) is ``SS_k`` (the foot ``steps[k-1].side`` swings to ``f_k`` while
+``f_{k-1}`` supports) followed by ``DS_k`` (both feet; weight moves onto ``f_k``).
+The paper's instantaneous support switch onto ``f_k`` lies ``alpha_ds_ini * t_ds``
+into ``DS_k``; the switch onto ``f_0`` lies ``(1 - alpha_ds_ini) t_ds`` before the end
+of the initial transfer. A zero ``t_ds`` (the point-foot model of Section VIII-A)
+drops the double supports, a zero ``t_initial_transfer`` the initial transfer.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import IntEnum
+
+from dcm_drake.core.footstep_plan import FootstepPlan, Side
+
+
+class Phase(IntEnum):
+    STANCE = 0
+    INITIAL_TRANSFER = 1
+    SINGLE_SUPPORT = 2
+    DOUBLE_SUPPORT = 3
+
+    @property
+    def label(self) -> str:
+        return {0: "stance", 1: "initial transfer", 2: "single support", 3: "double support"}[int(self)]
+
+
+@dataclass(frozen=True)
+class PhaseInterval:
+    """One phase of the walk: ``step`` is 0 for the initial transfer and the stance
+    before it, ``k`` for ``SS_k`` / ``DS_k`` and ``N + 1`` for the final stance."""
+
+    phase: Phase
+    step: int
+    t_start: float
+    duration: float
+
+    @property
+    def t_end(self) -> float:
+        return self.t_start + self.duration
+
+
+def phase_duration(plan: FootstepPlan, phase: Phase, step: int) -> float:
+    """Duration of a phase of the plan (``inf`` for stance)."""
+    if phase is Phase.INITIAL_TRANSFER:
+        return plan.t_initial_transfer
+    if phase is Phase.SINGLE_SUPPORT:
+        return plan.single_support_duration(step)
+    if phase is Phase.DOUBLE_SUPPORT:
+        return plan.t_ds
+    return math.inf
+
+
+def next_phase(plan: FootstepPlan, phase: Phase, step: int) -> tuple[Phase, int]:
+    """The transition of Fig. 8 that follows ``(phase, step)``; zero-length phases are skipped.
+
+    ``(STANCE, 0)`` is the stance before the walk, ``(STANCE, N + 1)`` the one after it.
+    """
+    if phase is Phase.STANCE:
+        if step != 0:
+            return phase, step
+        candidate = (Phase.INITIAL_TRANSFER, 0)
+    elif phase is Phase.INITIAL_TRANSFER:
+        candidate = (Phase.SINGLE_SUPPORT, 1)
+    elif phase is Phase.SINGLE_SUPPORT:
+        candidate = (Phase.DOUBLE_SUPPORT, step)
+    else:
+        candidate = (Phase.SINGLE_SUPPORT, step + 1) if step < plan.n_steps else (Phase.STANCE, plan.n_steps + 1)
+    if candidate[0] is Phase.STANCE or phase_duration(plan, *candidate) > 0.0:
+        return candidate
+    return next_phase(plan, *candidate)
+
+
+def phase_schedule(plan: FootstepPlan, t_start: float = 0.0) -> list[PhaseInterval]:
+    """All phases of the plan from the start of the initial transfer at ``t_start``."""
+    out = []
+    phase, step = next_phase(plan, Phase.STANCE, 0)
+    t = t_start
+    while phase is not Phase.STANCE:
+        d = phase_duration(plan, phase, step)
+        out.append(PhaseInterval(phase, step, t, d))
+        t = round(t + d, 12)  # nominal times land exactly on control ticks
+        phase, step = next_phase(plan, phase, step)
+    out.append(PhaseInterval(Phase.STANCE, step, t, math.inf))
+    return out
+
+
+def support_switch_times(plan: FootstepPlan, t_start: float = 0.0) -> list[float]:
+    """The instantaneous support switch onto ``f_1 ... f_N`` (middle of each DS for alpha 0.5)."""
+    times = []
+    t = t_start + plan.t_initial_transfer - (1.0 - plan.alpha_ds_ini) * plan.t_ds
+    for duration in plan.step_durations:
+        t += duration
+        times.append(round(t, 12))
+    return times
+
+
+def swing_side(plan: FootstepPlan, step: int) -> Side:
+    """The foot that moves in step ``step`` (1-based)."""
+    return plan.steps[step - 1].side
+
+
+def stance_side(plan: FootstepPlan, phase: Phase, step: int) -> Side | None:
+    """The single supporting foot in ``SS_step``, ``None`` (both feet) otherwise."""
+    return swing_side(plan, step).other if phase is Phase.SINGLE_SUPPORT else None
