@@ -97,9 +97,13 @@ def dcm_tracking_vrp(dcm, dcm_desired, dcm_velocity_desired, k_xi: float, b: flo
 
 def dcm_tracking_vrp_constant(vrp_desired, dcm, dcm_desired, k_xi: float, b: float):
     """Eq. (35), (32) for a constant desired VRP:
-    ``r_vrp = r_vrp,d + (1 + k_xi) b (xi - xi_d)``.
+    ``r_vrp = r_vrp,d + (1 + k_xi b) (xi - xi_d)``.
+
+    The paper prints ``(1 + k_xi) sqrt(delta_z_vrp / g)``, which is not dimensionally
+    consistent (``k_xi`` is in 1/s); inserting Remark 5's ``xi_dot_d = (xi_d - r_vrp,d)/b``
+    into (32) gives ``1 + k_xi b``, used here (tests/test_dcm.py shows both).
     """
-    return vrp_desired + ((1.0 + k_xi) * b) * (dcm - dcm_desired)
+    return vrp_desired + (1.0 + k_xi * b) * (dcm - dcm_desired)
 
 
 def desired_external_force(com, vrp_command, mass: float, delta_z_vrp: float, g: float = GRAVITY):

@@ -79,11 +79,11 @@ class DcmSpline:
         splines = [s for s in splines if s is not None]
         breaks = [t_start]
         for s in splines:
-            durations = np.diff(s.breaks)
-            for d in durations:
-                breaks.append(breaks[-1] + d)
-        # Rounded to 1e-12 s so that nominal phase times land exactly on control ticks.
-        return DcmSpline(np.round(np.array(breaks), 12), np.concatenate([s.poly for s in splines]),
+            for d in np.diff(s.breaks):
+                # Rounded to 1e-12 s like the phase schedule, so that nominal phase
+                # times land exactly on control ticks.
+                breaks.append(round(breaks[-1] + float(d), 12))
+        return DcmSpline(np.array(breaks), np.concatenate([s.poly for s in splines]),
                          np.concatenate([s.expo for s in splines]), splines[0].omega)
 
     # ---- queries -----------------------------------------------------------------------

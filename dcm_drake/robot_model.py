@@ -1,0 +1,584 @@
+"""The robot in a Drake ``MultibodyPlant``: parsing, name resolution, standing poses.
+
+Typical use::
+
+    config = load_robot_config()                       # models/humanoid/humanoid.yaml
+    plant, scene_graph = AddMultibodyPlant(
+        MultibodyPlantConfig(time_step=0.001, discrete_contact_approximation="sap",
+                             contact_model="point"), builder)
+    instance = add_robot(plant, config)                # parses + check_robot_config
+    add_ground(plant, scene_graph, config, instance)   # friction so that mu_eff = config.mu
+    plant.Finalize()
+    model = RobotModel.build(plant, config, instance)  # names -> Drake objects, once
+    q0 = standing_configuration(plant, model)          # both soles flat on the ground
+
+Only this module and :mod:`dcm_drake.robot_config` touch names of the model; the
+controllers use the resolved :class:`RobotModel`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from dcm_drake.errors import InvalidInputError, require_finite
+from dcm_drake.robot_config import RobotConfig
+
+# pydrake imports are at module level on purpose: this module is the Drake side.
+from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
+from pydrake.multibody.plant import CoulombFriction, MultibodyPlant
+from pydrake.multibody.tree import JacobianWrtVariable, ModelInstanceIndex
+
+__all__ = [
+    "FootModel",
+    "RobotModel",
+    "add_robot",
+    "add_ground",
+    "check_robot_config",
+    "standing_configuration",
+    "standing_configuration_ik",
+    "sole_poses",
+    "total_mass",
+    "com_position",
+    "com_height_standing",
+    "combined_friction",
+]
+
+SIDES = ("left", "right")
+
+
+# ----------------------------------------------------------------------------
+# Parsing and checking
+# ----------------------------------------------------------------------------
+
+
+def add_robot(plant: MultibodyPlant, config: RobotConfig, *, model_name_prefix: str = "") -> ModelInstanceIndex:
+    """Parse ``config.model`` into ``plant`` (not finalized) and check the config against it.
+
+    Geometry is registered only if ``plant`` is already registered with a
+    SceneGraph (e.g. made by ``AddMultibodyPlant``). Calls
+    :func:`check_robot_config` right after parsing (before ``Finalize``), so a
+    config that names something the model lacks fails here. Returns the robot's
+    model instance.
+    """
+    from pydrake.multibody.parsing import Parser
+
+    if plant.is_finalized():
+        raise InvalidInputError("plant", "must not be finalized before add_robot")
+    path = Path(config.model)
+    if not path.is_file():
+        raise InvalidInputError("RobotConfig.model", "model file not found", config.model)
+    parser = Parser(plant, model_name_prefix=model_name_prefix)
+    instances = parser.AddModels(str(path))
+    if len(instances) != 1:
+        raise InvalidInputError("RobotConfig.model", "must contain exactly one model", len(instances))
+    check_robot_config(plant, config, instances[0])
+    return instances[0]
+
+
+def check_robot_config(plant: MultibodyPlant, config: RobotConfig,
+                       instance: ModelInstanceIndex | None = None) -> None:
+    """Raise :class:`InvalidInputError` naming the first item of ``config`` the model lacks.
+
+    Works before or after ``plant.Finalize()``. Checks: the floating-base,
+    pelvis, torso and foot bodies exist (in ``instance``, if given); each sole
+    frame exists and is rigidly attached (welded) to its foot body; every
+    posture, leg and knee joint exists and has one degree of freedom; each
+    knee is in its leg's joint list; every nominal angle is within its joint's
+    position limits. After ``Finalize`` it also checks that the floating base
+    really is a floating body.
+    """
+    extra = () if instance is None else (instance,)
+
+    def body(field: str, name: str):
+        if not plant.HasBodyNamed(name, *extra):
+            raise InvalidInputError(f"RobotConfig.{field}", f"the model has no body named '{name}'", name)
+        return plant.GetBodyByName(name, *extra)
+
+    def joint(field: str, name: str):
+        if not plant.HasJointNamed(name, *extra):
+            raise InvalidInputError(f"RobotConfig.{field}", f"the model has no joint named '{name}'", name)
+        found = plant.GetJointByName(name, *extra)
+        if found.num_positions() != 1 or found.num_velocities() != 1:
+            raise InvalidInputError(f"RobotConfig.{field}",
+                                    f"joint '{name}' must have one degree of freedom "
+                                    f"(it is a {found.type_name()} joint)", name)
+        return found
+
+    base = body("floating_base", config.floating_base)
+    body("pelvis_body", config.pelvis_body)
+    body("torso_body", config.torso_body)
+    for side in SIDES:
+        foot = config.foot(side)
+        foot_body = body(f"{side}_foot.body", foot.body)
+        if not plant.HasFrameNamed(foot.sole_frame, *extra):
+            raise InvalidInputError(f"RobotConfig.{side}_foot.sole_frame",
+                                    f"the model has no frame named '{foot.sole_frame}'", foot.sole_frame)
+        frame = plant.GetFrameByName(foot.sole_frame, *extra)
+        welded = {b.index() for b in plant.GetBodiesWeldedTo(foot_body)} | {foot_body.index()}
+        if frame.body().index() not in welded:
+            raise InvalidInputError(f"RobotConfig.{side}_foot.sole_frame",
+                                    f"frame '{foot.sole_frame}' is not rigidly attached to foot body "
+                                    f"'{foot.body}'", foot.sole_frame)
+        for i, name in enumerate(foot.leg_joints):
+            joint(f"{side}_foot.leg_joints[{i}]", name)
+        knee = getattr(config.knee_joints, side)
+        joint(f"knee_joints.{side}", knee)
+        if knee not in foot.leg_joints:
+            raise InvalidInputError(f"RobotConfig.knee_joints.{side}",
+                                    f"must be one of {side}_foot.leg_joints", knee)
+    for i, name in enumerate(config.posture_joints):
+        found = joint(f"posture_joints[{i}]", name)
+        angle = config.nominal_posture[name]
+        low, high = found.position_lower_limits()[0], found.position_upper_limits()[0]
+        if not (low <= angle <= high):
+            raise InvalidInputError(f"RobotConfig.nominal_posture.{name}",
+                                    f"must lie within the joint limits [{low:g}, {high:g}]", angle)
+    if plant.is_finalized() and not base.is_floating_base_body():
+        raise InvalidInputError("RobotConfig.floating_base",
+                                f"body '{config.floating_base}' is not a floating body", config.floating_base)
+
+
+def combined_friction(mu_a: float, mu_b: float) -> float:
+    """Drake's combination of two geometries' Coulomb friction: 2 a b / (a + b)."""
+    return 2.0 * mu_a * mu_b / (mu_a + mu_b)
+
+
+def add_ground(plant: MultibodyPlant, scene_graph, config: RobotConfig, instance: ModelInstanceIndex,
+               *, mu: float | None = None, ground_z: float = 0.0, size_xy: float = 200.0,
+               thickness: float = 1.0) -> None:
+    """Add a flat ground box (top face at ``ground_z``) to an unfinalized ``plant``.
+
+    Drake combines the friction of two touching geometries as 2 a b / (a + b), so
+    the ground's own friction is chosen such that the *effective* foot-ground
+    friction equals ``mu`` (default ``config.mu``), given the friction of the
+    foot contact geometry read from ``scene_graph``. Raises
+    :class:`InvalidInputError` if the feet carry no collision geometry, if their
+    frictions differ, or if ``mu`` cannot be reached (``mu >= 2 * foot_mu``).
+
+    A box rather than a ``HalfSpace``: Drake warns about rigid half spaces
+    (deformable contact), and a box also serves as a step for stairs.
+    """
+    from pydrake.geometry import Box
+
+    mu = config.mu if mu is None else mu
+    require_finite("mu", mu)
+    if not mu > 0.0:
+        raise InvalidInputError("mu", "must be > 0", mu)
+    require_finite("ground_z", ground_z)
+    inspector = scene_graph.model_inspector()
+    foot_mus = set()
+    for side in SIDES:
+        foot_body = plant.GetBodyByName(config.foot(side).body, instance)
+        geometries = plant.GetCollisionGeometriesForBody(foot_body)
+        if not geometries:
+            raise InvalidInputError(f"RobotConfig.{side}_foot.body",
+                                    "foot body has no collision geometry", config.foot(side).body)
+        for geometry in geometries:
+            friction = inspector.GetProximityProperties(geometry).GetProperty("material", "coulomb_friction")
+            foot_mus.add(round(friction.dynamic_friction(), 12))
+    if len(foot_mus) != 1:
+        raise InvalidInputError("foot friction", "all foot contact geometries must have the same "
+                                "friction", sorted(foot_mus))
+    (foot_mu,) = foot_mus
+    if not mu < 2.0 * foot_mu:
+        raise InvalidInputError("mu", f"must be < 2 * foot geometry friction = {2 * foot_mu:g}", mu)
+    ground_mu = mu * foot_mu / (2.0 * foot_mu - mu)
+    X_WG = RigidTransform([0.0, 0.0, ground_z - thickness / 2])
+    box = Box(size_xy, size_xy, thickness)
+    plant.RegisterCollisionGeometry(plant.world_body(), X_WG, box, "ground",
+                                    CoulombFriction(ground_mu, ground_mu))
+    plant.RegisterVisualGeometry(plant.world_body(), X_WG, box, "ground_visual",
+                                 np.array([0.55, 0.6, 0.55, 1.0]))
+
+
+# ----------------------------------------------------------------------------
+# Resolved model
+# ----------------------------------------------------------------------------
+
+
+def _frozen(array) -> np.ndarray:
+    array = np.array(array)
+    array.setflags(write=False)
+    return array
+
+
+@dataclass(frozen=True, eq=False)
+class FootModel:
+    """One foot, resolved in the plant."""
+
+    side: str  # "left" | "right"
+    body: object  # pydrake RigidBody
+    sole_frame: object  # pydrake Frame: centre of the sole, z up, x forward
+    contact_points: np.ndarray  # (n, 3) in the sole frame, z = 0
+    length: float
+    width: float
+    leg_joint_names: tuple[str, ...]
+    leg_q_indices: np.ndarray  # indices into the plant's q
+    leg_v_indices: np.ndarray  # indices into the plant's v
+    knee_q_index: int
+    knee_v_index: int
+
+
+@dataclass(frozen=True, eq=False)
+class RobotModel:
+    """Names of :class:`RobotConfig` resolved once to Drake objects and index arrays.
+
+    Index arrays refer to the whole plant's q (``nq``) and v (``nv``). Actuator
+    order ``k = 0..nu-1`` is the order of the robot instance's actuation input
+    port (increasing ``JointActuatorIndex``); ``B`` is the (nv, nu) actuation
+    matrix (``v``-space generalized force = ``B @ u``), equal to
+    ``plant.MakeActuationMatrix()`` when the robot is the plant's only actuated
+    model. Arrays are read-only.
+    """
+
+    plant: MultibodyPlant
+    config: RobotConfig
+    instance: ModelInstanceIndex
+    nq: int
+    nv: int
+    nu: int
+    floating_base: object  # RigidBody
+    floating_q_start: int  # q[start:start+7] = quaternion (w x y z), position
+    floating_v_start: int  # v[start:start+6] = angular, linear velocity
+    pelvis_body: object
+    torso_body: object
+    left_foot: FootModel
+    right_foot: FootModel
+    actuator_names: tuple[str, ...]
+    actuated_joint_names: tuple[str, ...]
+    actuated_q_indices: np.ndarray  # (nu,) q index of actuator k's joint
+    actuated_v_indices: np.ndarray  # (nu,) v index of actuator k's joint
+    B: np.ndarray  # (nv, nu)
+    torque_limits: np.ndarray  # (nu,) |u_k| <= torque_limits[k]  [N m]
+    actuated_q_lower: np.ndarray  # (nu,) joint position limits of actuator k's joint
+    actuated_q_upper: np.ndarray
+    actuated_v_limits: np.ndarray  # (nu,) |v| <= limit (symmetric URDF velocity limit)
+    q_lower: np.ndarray  # (nq,) whole plant (floating base: -inf/+inf)
+    q_upper: np.ndarray
+    v_lower: np.ndarray  # (nv,)
+    v_upper: np.ndarray
+    reflected_inertia: np.ndarray  # (nu,) rotor_inertia * gear_ratio**2, already in M
+    posture_joint_names: tuple[str, ...]
+    posture_q_indices: np.ndarray
+    posture_v_indices: np.ndarray
+    nominal_posture: np.ndarray  # angles, in posture_joint_names order
+    nominal_stance_width: float  # lateral distance of the sole centres in the nominal posture
+    mu: float
+
+    @property
+    def feet(self) -> tuple[FootModel, FootModel]:
+        return (self.left_foot, self.right_foot)
+
+    def foot(self, side: str) -> FootModel:
+        if side == "left":
+            return self.left_foot
+        if side == "right":
+            return self.right_foot
+        raise InvalidInputError("side", "must be 'left' or 'right'", side)
+
+    @staticmethod
+    def build(plant: MultibodyPlant, config: RobotConfig,
+              instance: ModelInstanceIndex | None = None) -> "RobotModel":
+        """Resolve ``config`` in a finalized ``plant`` (``instance``: the robot's model instance;
+        default: the instance that holds ``config.floating_base``)."""
+        if not plant.is_finalized():
+            raise InvalidInputError("plant", "must be finalized before RobotModel.build")
+        if instance is None:
+            if not plant.HasBodyNamed(config.floating_base):
+                raise InvalidInputError("RobotConfig.floating_base",
+                                        f"the model has no body named '{config.floating_base}'",
+                                        config.floating_base)
+            instance = plant.GetBodyByName(config.floating_base).model_instance()
+        check_robot_config(plant, config, instance)
+
+        def joint_indices(names):
+            joints = [plant.GetJointByName(n, instance) for n in names]
+            return (np.array([j.position_start() for j in joints], dtype=int),
+                    np.array([j.velocity_start() for j in joints], dtype=int))
+
+        base = plant.GetBodyByName(config.floating_base, instance)
+        feet = []
+        for side in SIDES:
+            foot = config.foot(side)
+            q_idx, v_idx = joint_indices(foot.leg_joints)
+            knee = plant.GetJointByName(getattr(config.knee_joints, side), instance)
+            feet.append(FootModel(
+                side=side,
+                body=plant.GetBodyByName(foot.body, instance),
+                sole_frame=plant.GetFrameByName(foot.sole_frame, instance),
+                contact_points=_frozen(np.asarray(foot.contact_points, dtype=float)),
+                length=float(foot.length),
+                width=float(foot.width),
+                leg_joint_names=tuple(foot.leg_joints),
+                leg_q_indices=_frozen(q_idx),
+                leg_v_indices=_frozen(v_idx),
+                knee_q_index=int(knee.position_start()),
+                knee_v_index=int(knee.velocity_start()),
+            ))
+
+        actuators = [plant.get_joint_actuator(i) for i in plant.GetJointActuatorIndices(instance)]
+        nu = len(actuators)
+        nv = plant.num_velocities()
+        B = np.zeros((nv, nu))
+        for k, actuator in enumerate(actuators):
+            if actuator.joint().num_velocities() != 1:
+                raise InvalidInputError("model", "only single-dof actuated joints are supported",
+                                        actuator.joint().name())
+            B[actuator.joint().velocity_start(), k] = 1.0
+        actuated = [a.joint() for a in actuators]
+        posture_q, posture_v = joint_indices(config.posture_joints)
+        v_upper = plant.GetVelocityUpperLimits()
+        model = RobotModel(
+            plant=plant,
+            config=config,
+            instance=instance,
+            nq=plant.num_positions(),
+            nv=nv,
+            nu=nu,
+            floating_base=base,
+            floating_q_start=int(base.floating_positions_start()),
+            floating_v_start=int(base.floating_velocities_start_in_v()),
+            pelvis_body=plant.GetBodyByName(config.pelvis_body, instance),
+            torso_body=plant.GetBodyByName(config.torso_body, instance),
+            left_foot=feet[0],
+            right_foot=feet[1],
+            actuator_names=tuple(a.name() for a in actuators),
+            actuated_joint_names=tuple(j.name() for j in actuated),
+            actuated_q_indices=_frozen([j.position_start() for j in actuated]),
+            actuated_v_indices=_frozen([j.velocity_start() for j in actuated]),
+            B=_frozen(B),
+            torque_limits=_frozen([a.effort_limit() for a in actuators]),
+            actuated_q_lower=_frozen([j.position_lower_limits()[0] for j in actuated]),
+            actuated_q_upper=_frozen([j.position_upper_limits()[0] for j in actuated]),
+            actuated_v_limits=_frozen([v_upper[j.velocity_start()] for j in actuated]),
+            q_lower=_frozen(plant.GetPositionLowerLimits()),
+            q_upper=_frozen(plant.GetPositionUpperLimits()),
+            v_lower=_frozen(plant.GetVelocityLowerLimits()),
+            v_upper=_frozen(v_upper),
+            reflected_inertia=_frozen([a.default_reflected_inertia() for a in actuators]),
+            posture_joint_names=tuple(config.posture_joints),
+            posture_q_indices=_frozen(posture_q),
+            posture_v_indices=_frozen(posture_v),
+            nominal_posture=_frozen(config.nominal_angles()),
+            nominal_stance_width=0.0,  # filled in below (needs the model for FK)
+            mu=float(config.mu),
+        )
+        context = plant.CreateDefaultContext()
+        _set_nominal(plant, model, context, RigidTransform())
+        X_left, X_right = sole_poses(plant, model, context)
+        object.__setattr__(model, "nominal_stance_width",
+                           float(abs(X_left.translation()[1] - X_right.translation()[1])))
+        return model
+
+
+# ----------------------------------------------------------------------------
+# Kinematics helpers
+# ----------------------------------------------------------------------------
+
+
+def sole_poses(plant: MultibodyPlant, model: RobotModel, context) -> tuple[RigidTransform, RigidTransform]:
+    """World poses ``(X_W_left_sole, X_W_right_sole)`` in ``context``."""
+    return tuple(f.sole_frame.CalcPoseInWorld(context) for f in model.feet)
+
+
+def total_mass(plant: MultibodyPlant, context, model: RobotModel | None = None) -> float:
+    """Mass of the robot instance (or of the whole plant if ``model`` is None) [kg]."""
+    if model is None:
+        return float(plant.CalcTotalMass(context))
+    return float(plant.CalcTotalMass(context, [model.instance]))
+
+
+def com_position(plant: MultibodyPlant, context, model: RobotModel) -> np.ndarray:
+    """Centre of mass of the robot instance in world [m]."""
+    return plant.CalcCenterOfMassPositionInWorld(context, [model.instance])
+
+
+def com_height_standing(plant: MultibodyPlant, model: RobotModel) -> float:
+    """CoM height above the soles in the nominal stance (:func:`standing_configuration`).
+
+    The DCM controller's ``delta_z_vrp`` should be close to this value.
+    """
+    context = plant.CreateDefaultContext()
+    plant.SetPositions(context, standing_configuration(plant, model))
+    return float(com_position(plant, context, model)[2])
+
+
+def _set_nominal(plant, model: RobotModel, context, X_W_base: RigidTransform) -> None:
+    q = plant.GetPositions(context).copy()
+    q[model.posture_q_indices] = model.nominal_posture
+    plant.SetPositions(context, q)
+    plant.SetFreeBodyPose(context, model.floating_base, X_W_base)
+
+
+def _planar_pose(field: str, xy_yaw, ground_z: float) -> RigidTransform:
+    values = np.asarray(xy_yaw, dtype=float)
+    if values.shape != (3,):
+        raise InvalidInputError(field, "must be (x, y, yaw)", xy_yaw)
+    require_finite(field, values)
+    return RigidTransform(RotationMatrix.MakeZRotation(values[2]), [values[0], values[1], ground_z])
+
+
+def _pose_error(X_actual: RigidTransform, X_desired: RigidTransform) -> np.ndarray:
+    """[rotation vector of R_desired^T R_actual expressed in world; position error] (6,)."""
+    R_err = X_actual.rotation().multiply(X_desired.rotation().inverse())
+    angle_axis = R_err.ToAngleAxis()
+    return np.concatenate([angle_axis.angle() * angle_axis.axis(),
+                           X_actual.translation() - X_desired.translation()])
+
+
+def standing_configuration(plant: MultibodyPlant, model: RobotModel,
+                           left_sole_xy_yaw: Sequence[float] | None = None,
+                           right_sole_xy_yaw: Sequence[float] | None = None,
+                           ground_z: float = 0.0) -> np.ndarray:
+    """Whole-plant ``q`` in the nominal posture with both soles flat on the ground.
+
+    ``*_sole_xy_yaw = (x, y, yaw)`` of each sole frame on the plane ``z = ground_z``
+    (sole z axis = world z). Defaults: ``(0, +w/2, 0)`` and ``(0, -w/2, 0)`` with
+    ``w = model.nominal_stance_width`` (feet side by side, under the hips).
+
+    If the requested relative pose of the soles is the one of the nominal
+    posture (any common translation and yaw), the pelvis is placed by forward
+    kinematics and the joints keep their nominal angles exactly. Otherwise the
+    request is handed to :func:`standing_configuration_ik`. Other model
+    instances keep their default positions.
+    """
+    require_finite("ground_z", ground_z)
+    half = model.nominal_stance_width / 2
+    left = (0.0, half, 0.0) if left_sole_xy_yaw is None else left_sole_xy_yaw
+    right = (0.0, -half, 0.0) if right_sole_xy_yaw is None else right_sole_xy_yaw
+    X_WL = _planar_pose("left_sole_xy_yaw", left, ground_z)
+    X_WR = _planar_pose("right_sole_xy_yaw", right, ground_z)
+
+    context = plant.CreateDefaultContext()
+    _set_nominal(plant, model, context, RigidTransform())
+    X_PL, X_PR = sole_poses(plant, model, context)  # base frame = world here
+    X_LR_nominal = X_PL.inverse().multiply(X_PR)
+    X_LR_wanted = X_WL.inverse().multiply(X_WR)
+    if np.max(np.abs(_pose_error(X_LR_wanted, X_LR_nominal))) > 1e-9:
+        return standing_configuration_ik(plant, model, X_WL, X_WR)
+    # Place the base so that both soles land exactly: average the two solutions
+    # (they agree to rounding) for a symmetric result.
+    X_WP_left = X_WL.multiply(X_PL.inverse())
+    X_WP_right = X_WR.multiply(X_PR.inverse())
+    p = 0.5 * (X_WP_left.translation() + X_WP_right.translation())
+    plant.SetFreeBodyPose(context, model.floating_base, RigidTransform(X_WP_left.rotation(), p))
+    q = plant.GetPositions(context)
+    _refine_soles(plant, model, context, X_WL, X_WR, q)
+    return plant.GetPositions(context)
+
+
+def _refine_soles(plant, model: RobotModel, context, X_WL: RigidTransform, X_WR: RigidTransform,
+                  q: np.ndarray, iterations: int = 10, tolerance: float = 1e-13) -> float:
+    """Gauss-Newton on the 12 sole-pose errors (minimum-norm steps in v), in place in ``context``.
+
+    Returns the final max-abs sole pose error (rad / m).
+    """
+    plant.SetPositions(context, q)
+    world = plant.world_frame()
+    qw = model.floating_q_start
+
+    def residual():
+        return np.concatenate([_pose_error(X, X_des) for X, X_des in
+                               zip(sole_poses(plant, model, context), (X_WL, X_WR))])
+
+    r = residual()
+    for _ in range(iterations):
+        if np.max(np.abs(r)) <= tolerance:
+            break
+        J = np.vstack([plant.CalcJacobianSpatialVelocity(context, JacobianWrtVariable.kV, f.sole_frame,
+                                                         np.zeros(3), world, world) for f in model.feet])
+        dv = -np.linalg.lstsq(J, r, rcond=None)[0]
+        q_new = plant.GetPositions(context) + plant.MapVelocityToQDot(context, dv)
+        q_new[qw:qw + 4] /= np.linalg.norm(q_new[qw:qw + 4])
+        plant.SetPositions(context, q_new)
+        r = residual()
+    return float(np.max(np.abs(r)))
+
+
+def standing_configuration_ik(plant: MultibodyPlant, model: RobotModel,
+                              X_W_left_sole: RigidTransform, X_W_right_sole: RigidTransform,
+                              *, q_guess: np.ndarray | None = None, pelvis_upright: bool = True,
+                              posture_weight: float = 1.0, com_weight: float = 100.0,
+                              tolerance: float = 1e-9) -> np.ndarray:
+    """Whole-plant ``q`` with the sole frames at arbitrary world poses (e.g. feet on stairs).
+
+    Solves an ``InverseKinematics`` program: sole poses as equality constraints,
+    joint limits, the pelvis upright (z axis vertical, yaw the mean of the feet
+    yaws; a constraint if ``pelvis_upright`` else a cost), the robot's CoM
+    horizontally at the midpoint of the sole centres (weighted cost) and the
+    posture joints near their nominal angles (weighted cost); then polishes the
+    sole poses by Gauss-Newton. Raises :class:`InvalidInputError` if the solver
+    fails or the sole error stays above ``tolerance`` (e.g. feet out of reach).
+    """
+    from pydrake.multibody.inverse_kinematics import ComPositionConstraint, InverseKinematics
+    from pydrake.solvers import Solve
+
+    for name, X in (("X_W_left_sole", X_W_left_sole), ("X_W_right_sole", X_W_right_sole)):
+        if not isinstance(X, RigidTransform):
+            raise InvalidInputError(name, "must be a pydrake RigidTransform", X)
+        require_finite(name, X.GetAsMatrix4())
+    targets = (X_W_left_sole, X_W_right_sole)
+    ik = InverseKinematics(plant, with_joint_limits=True)
+    prog = ik.get_mutable_prog()
+    q = ik.q()
+    world = plant.world_frame()
+    for foot, X in zip(model.feet, targets):
+        p = X.translation()
+        ik.AddPositionConstraint(foot.sole_frame, np.zeros(3), world, p, p)
+        ik.AddOrientationConstraint(world, X.rotation(), foot.sole_frame, RotationMatrix(), 0.0)
+
+    yaws = [RollPitchYaw(X.rotation()).yaw_angle() for X in targets]
+    mean_yaw = math.atan2(sum(math.sin(y) for y in yaws), sum(math.cos(y) for y in yaws))
+    R_W_pelvis = RotationMatrix.MakeZRotation(mean_yaw)
+    pelvis_frame = model.pelvis_body.body_frame()
+    if pelvis_upright:
+        ik.AddOrientationConstraint(world, R_W_pelvis, pelvis_frame, RotationMatrix(), 1e-6)
+    else:
+        ik.AddOrientationCost(world, R_W_pelvis, pelvis_frame, RotationMatrix(), 10.0)
+
+    r = prog.NewContinuousVariables(3, "com")
+    # Drake 1.51 accepts only None (= all instances) here; other instances rarely carry mass.
+    com = ComPositionConstraint(plant, None, world, ik.context())
+    prog.AddConstraint(com, np.concatenate([q, r]))
+    mid = 0.5 * (X_W_left_sole.translation() + X_W_right_sole.translation())
+    prog.AddQuadraticErrorCost(com_weight * np.eye(2), mid[:2], r[:2])
+    W = posture_weight * np.eye(len(model.posture_q_indices))
+    prog.AddQuadraticErrorCost(W, model.nominal_posture, q[model.posture_q_indices])
+
+    if q_guess is None:
+        context = plant.CreateDefaultContext()
+        X_mid = RigidTransform(R_W_pelvis, mid)
+        _set_nominal(plant, model, context, RigidTransform())
+        X_PL, X_PR = sole_poses(plant, model, context)
+        p_mid_P = 0.5 * (X_PL.translation() + X_PR.translation())
+        X_WP = X_mid.multiply(RigidTransform(-p_mid_P))
+        plant.SetFreeBodyPose(context, model.floating_base, X_WP)
+        q_guess = plant.GetPositions(context)
+    q_guess = np.asarray(q_guess, dtype=float)
+    if q_guess.shape != (plant.num_positions(),):
+        raise InvalidInputError("q_guess", f"must have {plant.num_positions()} entries", q_guess.shape)
+    context = plant.CreateDefaultContext()
+    plant.SetPositions(context, q_guess)
+    prog.SetInitialGuess(q, q_guess)
+    prog.SetInitialGuess(r, plant.CalcCenterOfMassPositionInWorld(context, [model.instance]))
+    result = Solve(prog)
+    if not result.is_success():
+        raise InvalidInputError("standing_configuration_ik",
+                                f"inverse kinematics failed ({result.get_solver_id().name()}: "
+                                f"{result.get_solution_result()}); are the sole poses reachable?",
+                                [X_W_left_sole.translation().tolist(), X_W_right_sole.translation().tolist()])
+    q_solution = result.GetSolution(q)
+    error = _refine_soles(plant, model, context, X_W_left_sole, X_W_right_sole, q_solution)
+    q_final = plant.GetPositions(context)
+    if error > tolerance:
+        raise InvalidInputError("standing_configuration_ik",
+                                f"sole pose error {error:.3g} above tolerance {tolerance:g}")
+    slack = 1e-6  # the Gauss-Newton polish may move a joint sitting on its limit by ~1e-7
+    if np.any(q_final < model.q_lower - slack) or np.any(q_final > model.q_upper + slack):
+        raise InvalidInputError("standing_configuration_ik", "solution breaks the joint limits")
+    return q_final
