@@ -46,6 +46,7 @@ __all__ = [
     "com_position",
     "com_height_standing",
     "combined_friction",
+    "non_foot_contacts",
 ]
 
 SIDES = ("left", "right")
@@ -582,3 +583,20 @@ def standing_configuration_ik(plant: MultibodyPlant, model: RobotModel,
     if np.any(q_final < model.q_lower - slack) or np.any(q_final > model.q_upper + slack):
         raise InvalidInputError("standing_configuration_ik", "solution breaks the joint limits")
     return q_final
+
+
+def non_foot_contacts(plant: MultibodyPlant, model: RobotModel, contact_results) -> list[str]:
+    """Names of the robot's bodies other than the feet that are in contact (e.g. a fall).
+
+    ``contact_results``: the value of ``plant.get_contact_results_output_port()``
+    (point contact). Contacts between two non-robot bodies are ignored.
+    """
+    feet = {f.body.index() for f in model.feet}
+    robot = set(plant.GetBodyIndices(model.instance))
+    touching = set()
+    for i in range(contact_results.num_point_pair_contacts()):
+        info = contact_results.point_pair_contact_info(i)
+        for index in (info.bodyA_index(), info.bodyB_index()):
+            if index in robot and index not in feet:
+                touching.add(plant.get_body(index).name())
+    return sorted(touching)

@@ -198,3 +198,20 @@ def test_random_plans_give_finite_continuous_references(plan, gen, n_preview):
     end = 0.5 * (plan.steps[-2].position if plan.n_steps > 1 else plan.first_stance_foot.position)
     end = end + 0.5 * plan.steps[-1].position + [0, 0, DZ]
     np.testing.assert_allclose(tr.evaluate(tr.walk_end_time).dcm, end, atol=1e-9)
+
+
+@pytest.mark.parametrize("gen", GENS)
+@pytest.mark.parametrize("n_preview", [None, 2, 4])
+def test_batch_equals_single_windows(gen, n_preview):
+    from dcm_drake.core.generators import make_generator
+    from dcm_drake.core.preview import preview_batch, preview_window
+
+    plan = stairs(np.array(FIG17_HEIGHT_DIFFERENCES_CM[:5]) / 100, 0.3, first_foot="left")
+    g = make_generator(gen, DZ)
+    batch = g.references(preview_batch(plan, n_preview))
+    for k in range(1, plan.n_steps + 1):
+        single = g.step_reference(preview_window(plan, k, n_preview))
+        np.testing.assert_allclose(single.ss[0], batch.ss[k - 1], atol=1e-12)
+        np.testing.assert_allclose(single.ds[0], batch.ds[k - 1], atol=1e-12)
+        np.testing.assert_allclose(single.ss_durations[0], batch.ss_durations[k - 1])
+        np.testing.assert_array_equal(np.isnan(single.end_points[0]), np.isnan(batch.end_points[k - 1]))

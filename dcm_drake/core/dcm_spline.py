@@ -16,13 +16,15 @@ with the cubic ``p`` solving ``p' + omega p = omega (a0 + ... + a3 tau^3)`` and 
 fixed by continuity of the CoM at the piece's start. Drake's ``PiecewisePolynomial``
 cannot hold the exponential pieces; the tests check the cubic of (27) against
 ``PiecewisePolynomial.CubicHermite``.
+
+Coefficients are stored as ``(n, 5, 3)`` arrays: rows ``a0, a1, a2, a3, c``.
 """
 
 from __future__ import annotations
 
 import bisect
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -38,93 +40,107 @@ def hermite_matrix(duration: float) -> np.ndarray:
     ])
 
 
+def cubic_coefficients(p0, v0, p1, v1, duration) -> np.ndarray:
+    """Eq. (27) for arrays of boundary conditions ``(..., 3)`` and durations ``(...)``:
+    coefficients ``(..., 5, 3)`` (``a0..a3`` and a zero exponential term)."""
+    p0, v0, p1, v1 = (np.asarray(a, dtype=float) for a in (p0, v0, p1, v1))
+    T = np.asarray(duration, dtype=float)[..., None]
+    d = p0 - p1
+    coeffs = np.zeros(p0.shape[:-1] + (5, 3))
+    coeffs[..., 0, :] = p0
+    coeffs[..., 1, :] = v0
+    coeffs[..., 2, :] = -3.0 * d / T**2 - (2.0 * v0 + v1) / T
+    coeffs[..., 3, :] = 2.0 * d / T**3 + (v0 + v1) / T**2
+    return coeffs
+
+
+def exponential_coefficients(vrp, dcm_start) -> np.ndarray:
+    """Eq. (20) for arrays ``(..., 3)``: constant VRP ``vrp``, ``xi(0) = dcm_start``."""
+    vrp = np.asarray(vrp, dtype=float)
+    coeffs = np.zeros(vrp.shape[:-1] + (5, 3))
+    coeffs[..., 0, :] = vrp
+    coeffs[..., 4, :] = np.asarray(dcm_start, dtype=float) - vrp
+    return coeffs
+
+
 @dataclass(frozen=True)
 class DcmSpline:
     """A piecewise (cubic + exponential) 3-D DCM reference. See the module docstring."""
 
     breaks: np.ndarray  # (n + 1,)
-    poly: np.ndarray  # (n, 4, 3): a0, a1, a2, a3 of each piece
-    expo: np.ndarray  # (n, 3): c of each piece
+    coeffs: np.ndarray  # (n, 5, 3): a0, a1, a2, a3, c of each piece
     omega: float
+    _breaks_list: list = field(init=False, repr=False, compare=False)
 
-    # ---- pieces ------------------------------------------------------------------------
+    def __post_init__(self):
+        object.__setattr__(self, "_breaks_list", [float(b) for b in self.breaks])
+
+    # ---- construction ----------------------------------------------------------------
+    @staticmethod
+    def from_pieces(coeffs, durations, omega: float, t_start: float = 0.0) -> "DcmSpline":
+        """Pieces ``coeffs (n, 5, 3)`` of the given durations, one after the other.
+
+        Break times are rounded to 1e-12 s, like the phase schedule, so that nominal
+        phase times land exactly on control ticks."""
+        from dcm_drake.core.walking_phases import round_times
+
+        d = np.asarray(durations, dtype=float).ravel()
+        breaks = round_times(t_start + np.concatenate([[0.0], np.cumsum(d)]))
+        return DcmSpline(breaks, np.asarray(coeffs, dtype=float).reshape(-1, 5, 3), float(omega))
+
     @staticmethod
     def exponential(vrp, dcm_start, duration: float, omega: float) -> "DcmSpline":
-        """Eq. (20): constant VRP ``vrp``, ``xi(0) = dcm_start``."""
-        vrp = np.asarray(vrp, dtype=float)
-        poly = np.zeros((1, 4, 3))
-        poly[0, 0] = vrp
-        expo = (np.asarray(dcm_start, dtype=float) - vrp)[None, :]
-        return DcmSpline(np.array([0.0, float(duration)]), poly, expo, float(omega))
+        return DcmSpline.from_pieces(exponential_coefficients(vrp, dcm_start)[None], [duration], omega)
 
     @staticmethod
-    def cubic(dcm_start, velocity_start, dcm_end, velocity_end, duration: float,
-              omega: float) -> "DcmSpline":
-        """Eqs. (27)-(28): the cubic with the given boundary positions and velocities."""
-        boundary = np.vstack([dcm_start, velocity_start, dcm_end, velocity_end]).astype(float)
-        coeffs = hermite_matrix(duration) @ boundary  # rows a3, a2, a1, a0
-        poly = coeffs[::-1][None, :, :].copy()
-        return DcmSpline(np.array([0.0, float(duration)]), poly, np.zeros((1, 3)), float(omega))
+    def cubic(dcm_start, velocity_start, dcm_end, velocity_end, duration: float, omega: float) -> "DcmSpline":
+        return DcmSpline.from_pieces(
+            cubic_coefficients(dcm_start, velocity_start, dcm_end, velocity_end, duration)[None], [duration], omega)
 
     @staticmethod
     def constant(point, duration: float, omega: float) -> "DcmSpline":
         """The DCM at rest at ``point`` (VRP = DCM)."""
-        poly = np.zeros((1, 4, 3))
-        poly[0, 0] = np.asarray(point, dtype=float)
-        return DcmSpline(np.array([0.0, float(duration)]), poly, np.zeros((1, 3)), float(omega))
-
-    @staticmethod
-    def concatenate(splines, t_start: float = 0.0) -> "DcmSpline":
-        """Pieces of ``splines`` one after the other, the first starting at ``t_start``."""
-        splines = [s for s in splines if s is not None]
-        breaks = [t_start]
-        for s in splines:
-            for d in np.diff(s.breaks):
-                # Rounded to 1e-12 s like the phase schedule, so that nominal phase
-                # times land exactly on control ticks.
-                breaks.append(round(breaks[-1] + float(d), 12))
-        return DcmSpline(np.array(breaks), np.concatenate([s.poly for s in splines]),
-                         np.concatenate([s.expo for s in splines]), splines[0].omega)
+        return DcmSpline.from_pieces(exponential_coefficients(point, point)[None], [duration], omega)
 
     # ---- queries -----------------------------------------------------------------------
     @property
     def start_time(self) -> float:
-        return float(self.breaks[0])
+        return self._breaks_list[0]
 
     @property
     def end_time(self) -> float:
-        return float(self.breaks[-1])
+        return self._breaks_list[-1]
 
     @property
     def n_pieces(self) -> int:
-        return len(self.poly)
+        return len(self.coeffs)
 
     def piece_index(self, t: float) -> int:
         """Index of the piece active at ``t`` (pieces are right-open; clamped at the ends)."""
-        i = bisect.bisect_right(self.breaks, t) - 1
-        return min(max(i, 0), len(self.poly) - 1)
+        i = bisect.bisect_right(self._breaks_list, t) - 1
+        return min(max(i, 0), len(self.coeffs) - 1)
 
-    def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray]:
-        """DCM position and velocity at ``t`` (extrapolates the first/last piece)."""
+    def evaluate(self, t: float) -> np.ndarray:
+        """``[[xi], [xi_dot]]`` at ``t``, shape ``(2, 3)`` (extrapolates the end pieces)."""
         i = self.piece_index(t)
-        return self.evaluate_piece(i, t - self.breaks[i])
+        return self.evaluate_piece(i, t - self._breaks_list[i])
 
-    def evaluate_piece(self, i: int, tau: float) -> tuple[np.ndarray, np.ndarray]:
-        a = self.poly[i]
-        e = self.expo[i] * math.exp(self.omega * tau)
-        pos = a[0] + tau * (a[1] + tau * (a[2] + tau * a[3])) + e
-        vel = a[1] + tau * (2.0 * a[2] + tau * 3.0 * a[3]) + self.omega * e
-        return pos, vel
+    def evaluate_piece(self, i: int, tau: float) -> np.ndarray:
+        w = self.omega
+        e = math.exp(w * tau)
+        basis = np.array([[1.0, tau, tau * tau, tau * tau * tau, e],
+                          [0.0, 1.0, 2.0 * tau, 3.0 * tau * tau, w * e]])
+        return basis @ self.coeffs[i]
 
     def sample(self, times) -> tuple[np.ndarray, np.ndarray]:
-        """Vectorised :meth:`evaluate` for an array of times: arrays ``(m, 3)``."""
+        """Vectorised :meth:`evaluate` for an array of times: positions and velocities ``(m, 3)``."""
         times = np.asarray(times, dtype=float)
-        idx = np.clip(np.searchsorted(self.breaks, times, side="right") - 1, 0, len(self.poly) - 1)
+        idx = np.clip(np.searchsorted(self.breaks, times, side="right") - 1, 0, len(self.coeffs) - 1)
         tau = (times - self.breaks[idx])[:, None]
-        a = self.poly[idx]
-        e = self.expo[idx] * np.exp(self.omega * tau)
-        pos = a[:, 0] + tau * (a[:, 1] + tau * (a[:, 2] + tau * a[:, 3])) + e
-        vel = a[:, 1] + tau * (2.0 * a[:, 2] + tau * 3.0 * a[:, 3]) + self.omega * e
+        c = self.coeffs[idx]
+        e = c[:, 4] * np.exp(self.omega * tau)
+        pos = c[:, 0] + tau * (c[:, 1] + tau * (c[:, 2] + tau * c[:, 3])) + e
+        vel = c[:, 1] + tau * (2.0 * c[:, 2] + tau * 3.0 * c[:, 3]) + self.omega * e
         return pos, vel
 
     def vrp(self, t: float) -> np.ndarray:
@@ -132,39 +148,56 @@ class DcmSpline:
         pos, vel = self.evaluate(t)
         return pos - vel / self.omega
 
-    def start_state(self) -> tuple[np.ndarray, np.ndarray]:
+    def start_state(self) -> np.ndarray:
         return self.evaluate_piece(0, 0.0)
 
-    def end_state(self) -> tuple[np.ndarray, np.ndarray]:
-        i = len(self.poly) - 1
-        return self.evaluate_piece(i, self.breaks[-1] - self.breaks[-2])
+    def end_state(self) -> np.ndarray:
+        return self.evaluate_piece(len(self.coeffs) - 1, self._breaks_list[-1] - self._breaks_list[-2])
 
     # ---- the CoM of (16) -----------------------------------------------------------------
-    def com_coefficients(self, com_start) -> np.ndarray:
-        """``K`` of every piece for the CoM that starts at ``com_start`` (module docstring)."""
-        w = self.omega
-        x = np.asarray(com_start, dtype=float)
-        K = np.empty_like(self.expo)
-        p0 = self._com_poly()
-        for i in range(len(self.poly)):
-            K[i] = x - p0[i, 0] - 0.5 * self.expo[i]
-            T = self.breaks[i + 1] - self.breaks[i]
-            if i + 1 < len(self.poly):
-                p = p0[i]
-                x = (p[0] + T * (p[1] + T * (p[2] + T * p[3])) + 0.5 * self.expo[i] * math.exp(w * T)
-                     + K[i] * math.exp(-w * T))
-        return K
-
     def _com_poly(self) -> np.ndarray:
-        """Coefficients of the particular cubic ``p`` of every piece."""
+        """Coefficients ``p0..p3`` of the particular cubic of every piece, ``(n, 4, 3)``."""
         w = self.omega
-        a = self.poly
-        p = np.empty_like(a)
+        a = self.coeffs
+        p = np.empty((len(a), 4, 3))
         p[:, 3] = a[:, 3]
         p[:, 2] = a[:, 2] - 3.0 * p[:, 3] / w
         p[:, 1] = a[:, 1] - 2.0 * p[:, 2] / w
         p[:, 0] = a[:, 0] - p[:, 1] / w
         return p
+
+    def com_coefficients(self, com_start) -> np.ndarray:
+        """``K`` of every piece ``(n, 3)`` for the CoM that starts at ``com_start``.
+
+        The CoM at the piece starts obeys the linear recurrence
+        ``x_{i+1} = alpha_i + beta_i x_i`` (``beta_i = exp(-omega T_i)``), solved in
+        closed form with cumulative sums (in chunks, to stay clear of overflow)."""
+        w = self.omega
+        p = self._com_poly()
+        c = self.coeffs[:, 4]
+        T = np.diff(self.breaks)
+        T = np.where(np.isfinite(T), T, 0.0)
+        n = len(T)
+        # x(T_i) = P_i + beta_i (x_i - p_i(0) - c_i/2), P_i = p_i(T_i) + c_i/2 exp(w T_i)
+        head = p[:, 0] + 0.5 * c  # x_i - K_i
+        P = (p[:, 0] + T[:, None] * (p[:, 1] + T[:, None] * (p[:, 2] + T[:, None] * p[:, 3]))
+             + 0.5 * c * np.exp(w * T)[:, None])
+        beta = np.exp(-w * T)
+        alpha = P - beta[:, None] * head
+        x = np.empty((n, 3))
+        x_start = np.asarray(com_start, dtype=float)
+        i0 = 0
+        while i0 < n:  # chunks whose total decay exp(-w S) stays above 1e-200
+            S = np.cumsum(w * T[i0:])
+            i1 = i0 + max(1, int(np.searchsorted(S, 400.0)))
+            S = np.concatenate([[0.0], S[: i1 - i0 - 1]])
+            # x_{i0+j} = exp(-S_j) x_start + sum_{k<j} exp(-(S_j - S_{k+1})) alpha_{i0+k}
+            weights = np.exp(S)[:, None]
+            acc = np.cumsum(np.vstack([np.zeros((1, 3)), alpha[i0:i1 - 1] * weights[1:]]), axis=0)
+            x[i0:i1] = (x_start + acc) / weights
+            x_start = alpha[i1 - 1] + beta[i1 - 1] * x[i1 - 1]
+            i0 = i1
+        return x - head
 
     def sample_com(self, times, com_start, K: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """The CoM of (16) from ``com_start`` at ``breaks[0]``: positions and velocities ``(m, 3)``.
@@ -173,10 +206,10 @@ class DcmSpline:
         times = np.asarray(times, dtype=float)
         K = self.com_coefficients(com_start) if K is None else K
         p = self._com_poly()
-        idx = np.clip(np.searchsorted(self.breaks, times, side="right") - 1, 0, len(self.poly) - 1)
+        idx = np.clip(np.searchsorted(self.breaks, times, side="right") - 1, 0, len(self.coeffs) - 1)
         tau = (times - self.breaks[idx])[:, None]
         q = p[idx]
         x = (q[:, 0] + tau * (q[:, 1] + tau * (q[:, 2] + tau * q[:, 3]))
-             + 0.5 * self.expo[idx] * np.exp(self.omega * tau) + K[idx] * np.exp(-self.omega * tau))
+             + 0.5 * self.coeffs[idx, 4] * np.exp(self.omega * tau) + K[idx] * np.exp(-self.omega * tau))
         dcm, _ = self.sample(times)
         return x, self.omega * (dcm - x)

@@ -16,11 +16,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from dcm_drake.core.dcm import GRAVITY
-from dcm_drake.core.dcm_spline import DcmSpline
+from dcm_drake.core.dcm_spline import DcmSpline, exponential_coefficients
 from dcm_drake.core.footstep_plan import FootstepPlan, Side
 from dcm_drake.core.generators import DcmGenerator, make_generator
-from dcm_drake.core.preview import DEFAULT_PREVIEW, check_preview, preview_window
-from dcm_drake.core.walking_phases import Phase, PhaseInterval, phase_schedule, stance_side
+from dcm_drake.core.preview import DEFAULT_PREVIEW, check_preview, preview_batch
+from dcm_drake.core.walking_phases import Phase, PhaseInterval, PhaseSchedule, phase_schedule, stance_side
 from dcm_drake.errors import InvalidInputError, require_finite
 
 
@@ -60,29 +60,31 @@ class DcmTrajectory:
         self.generator = generator
         self.n_preview = n_preview
         self.t_start = float(t_start)
-        self.schedule: list[PhaseInterval] = phase_schedule(plan, t_start)
-        pieces = []
-        for interval in self.schedule[:-1]:
-            if interval.phase is Phase.INITIAL_TRANSFER:
-                pieces.append(generator.initial_transfer(preview_window(plan, 1, n_preview), dcm_start,
-                                                         interval.duration))
-            elif interval.phase is Phase.SINGLE_SUPPORT:
-                reference = generator.step_reference(preview_window(plan, interval.step, n_preview))
-                pieces.append(reference.single_support)
-            else:  # double support of the same step: the window of its single support
-                pieces.append(reference.double_support)
-        self.end_point = reference.end_point
-        pieces.append(DcmSpline.constant(self.end_point, math.inf, generator.omega))
-        self.spline = DcmSpline.concatenate(pieces, self.t_start)
+        self.schedule: PhaseSchedule = phase_schedule(plan, t_start)
+        refs = generator.references(preview_batch(plan, n_preview))
+        # Pieces in time order: IT, then per step SS_k and the pieces of DS_k, then rest.
+        N, P = plan.n_steps, len(refs.ds_durations)
+        per_step = np.concatenate([refs.ss[:, None], refs.ds], axis=1).reshape(-1, 5, 3)
+        durations = np.concatenate([refs.ss_durations[:, None], np.broadcast_to(refs.ds_durations, (N, P))],
+                                   axis=1).ravel()
+        pieces, piece_durations = [per_step], [durations]
+        if plan.t_initial_transfer > 0.0:
+            it = generator.initial_transfer(refs, dcm_start, plan.t_initial_transfer)
+            pieces.insert(0, it.coeffs)
+            piece_durations.insert(0, [plan.t_initial_transfer])
+        self.end_point = refs.end_points[-1]
+        pieces.append(exponential_coefficients(self.end_point, self.end_point)[None])
+        piece_durations.append([math.inf])
+        self.spline = DcmSpline.from_pieces(np.concatenate(pieces), np.concatenate(piece_durations),
+                                            generator.omega, self.t_start)
         self.dcm_start = np.asarray(dcm_start, dtype=float)
         self.com_start = np.asarray(com_start, dtype=float)
-        self._breaks = np.array([s.t_start for s in self.schedule])
         self._com_K = self.spline.com_coefficients(self.com_start)
 
     @property
     def walk_end_time(self) -> float:
         """When the DCM reference comes to rest (start of the final stance)."""
-        return self.schedule[-1].t_start
+        return float(self.schedule.t_starts[-1])
 
     @property
     def b(self) -> float:
@@ -91,8 +93,7 @@ class DcmTrajectory:
     def phase_at(self, t: float) -> PhaseInterval:
         if t < self.t_start:
             return PhaseInterval(Phase.STANCE, 0, -math.inf, math.inf)
-        i = int(np.searchsorted(self._breaks, t, side="right")) - 1
-        return self.schedule[i]
+        return self.schedule[self.schedule.index_at(t)]
 
     def evaluate(self, t: float) -> DcmSample:
         interval = self.phase_at(t)
@@ -113,11 +114,11 @@ class DcmTrajectory:
         dcm, dcm_vel = self.spline.sample(times)
         com, com_vel = self.spline.sample_com(times, self.com_start, self._com_K)
         vrp = dcm - self.b * dcm_vel
-        idx = np.clip(np.searchsorted(self._breaks, times, side="right") - 1, 0, len(self.schedule) - 1)
+        idx = np.clip(np.searchsorted(self.schedule.t_starts, times, side="right") - 1, 0, len(self.schedule) - 1)
         return {
             "t": times,
-            "phase": np.array([int(self.schedule[i].phase) for i in idx]),
-            "step": np.array([self.schedule[i].step for i in idx]),
+            "phase": self.schedule.phases[idx],
+            "step": self.schedule.steps[idx],
             "dcm": dcm,
             "dcm_velocity": dcm_vel,
             "vrp": vrp,

@@ -52,9 +52,12 @@ class Foothold:
     side: Side
 
     def __post_init__(self):
-        object.__setattr__(self, "position", np.array(self.position, dtype=float).reshape(3))
+        position = np.array(self.position, dtype=float).reshape(3)
+        position.flags.writeable = False
+        object.__setattr__(self, "position", position)
         object.__setattr__(self, "yaw", float(self.yaw))
-        object.__setattr__(self, "side", Side(self.side))
+        if not isinstance(self.side, Side):
+            object.__setattr__(self, "side", Side(self.side))
 
     def local_point(self, offset_xy: Sequence[float]) -> np.ndarray:
         """A point given in this foot's frame (x forward along the foot), in world."""
@@ -117,6 +120,30 @@ class FootstepPlan:
         object.__setattr__(self, "steps", tuple(self.steps))
         object.__setattr__(self, "step_durations", tuple(float(t) for t in self.step_durations))
         _validate(self)
+        # Derived arrays of the foot sequence f_0..f_N (read-only), for the generators.
+        feet = self.foot_sequence()
+        positions = np.array([f.position for f in feet])
+        yaws = np.array([f.yaw for f in feet])
+        durations = np.array(self.step_durations)
+        for a in (positions, yaws, durations):
+            a.flags.writeable = False
+        object.__setattr__(self, "_positions", positions)
+        object.__setattr__(self, "_yaws", yaws)
+        object.__setattr__(self, "_durations", durations)
+
+    @property
+    def sequence_positions(self) -> np.ndarray:
+        """Sole centres of ``f_0 .. f_N``, shape ``(N + 1, 3)``."""
+        return self._positions
+
+    @property
+    def sequence_yaws(self) -> np.ndarray:
+        return self._yaws
+
+    @property
+    def durations(self) -> np.ndarray:
+        """``step_durations`` as an array."""
+        return self._durations
 
     # ---- derived quantities -------------------------------------------------------
     @property
@@ -164,7 +191,11 @@ class FootstepPlan:
 
 # ---- validation ------------------------------------------------------------------------
 def _finite(name: str, value) -> None:
-    if not np.all(np.isfinite(np.asarray(value, dtype=float))):
+    if isinstance(value, float):
+        ok = math.isfinite(value)
+    else:
+        ok = bool(np.all(np.isfinite(np.asarray(value, dtype=float))))
+    if not ok:
         raise InvalidInputError(name, "must be finite (no NaN or inf)", value)
 
 
@@ -184,11 +215,8 @@ def _validate(plan: FootstepPlan) -> None:
         raise InvalidInputError(f"{P}.initial_left.side", "must be 'left'", plan.initial_left.side.value)
     if plan.initial_right.side is not Side.RIGHT:
         raise InvalidInputError(f"{P}.initial_right.side", "must be 'right'", plan.initial_right.side.value)
-    for i, f in enumerate(plan.steps):
-        _finite(f"{P}.steps[{i}].position", f.position)
-        _finite(f"{P}.steps[{i}].yaw", f.yaw)
     for name in ("t_ds", "alpha_ds_ini", "alpha_ht", "t_initial_transfer"):
-        _finite(f"{P}.{name}", getattr(plan, name))
+        _finite(f"{P}.{name}", float(getattr(plan, name)))
     for i, t in enumerate(plan.step_durations):
         _finite(f"{P}.step_durations[{i}]", t)
         if not t > 0.0:
@@ -197,10 +225,11 @@ def _validate(plan: FootstepPlan) -> None:
         raise InvalidInputError(f"{P}.t_ds", "must be >= 0 s (0: instantaneous support switches)", plan.t_ds)
     if not plan.t_initial_transfer >= 0.0:
         raise InvalidInputError(f"{P}.t_initial_transfer", "must be >= 0 s", plan.t_initial_transfer)
-    for i, t in enumerate(plan.step_durations):
-        if not plan.t_ds < t:
-            raise InvalidInputError(
-                f"{P}.t_ds", f"must be < t_step = {t:g} s (step_durations[{i}])", plan.t_ds)
+    shortest = min(plan.step_durations)
+    if not plan.t_ds < shortest:
+        i = plan.step_durations.index(shortest)
+        raise InvalidInputError(
+            f"{P}.t_ds", f"must be < t_step = {shortest:g} s (step_durations[{i}])", plan.t_ds)
     for name in ("alpha_ds_ini", "alpha_ht"):
         a = getattr(plan, name)
         if not 0.0 <= a <= 1.0:
@@ -209,23 +238,27 @@ def _validate(plan: FootstepPlan) -> None:
     _validate_limits(plan.limits)
     lim = plan.limits
     # Initial stance: the left foot left of the right one.
-    lat = plan.initial_right.to_local(plan.initial_left.position)[1]
+    lat = _local(plan.initial_right, plan.initial_left)[1]
     if not lat > lim.min_step_width:
         raise InvalidInputError(
             f"{P}.initial_left.position",
             f"left foot must be more than limits.min_step_width = {lim.min_step_width:g} m to the "
             f"left of the right foot (lateral offset {lat:.4g} m): feet cross", plan.initial_left.position.tolist())
-    # Steps: alternate sides, no crossing, kinematic limits.
-    previous = plan.first_stance_foot
+    # Steps: finite, alternate sides, no crossing, kinematic limits.
+    previous = plan.initial_right if plan.steps[0].side is Side.LEFT else plan.initial_left
     for i, f in enumerate(plan.steps):
         name = f"{P}.steps[{i}]"
+        x, y, z = f.position.tolist()
+        if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
+            raise InvalidInputError(f"{name}.position", "must be finite (no NaN or inf)", f.position.tolist())
+        _finite(f"{name}.yaw", f.yaw)
         if f.side is previous.side:
             raise InvalidInputError(
                 f"{name}.side",
                 f"same side as the foot it steps from ({'initial stance' if i == 0 else f'steps[{i-1}]'}); "
                 "steps must alternate", f.side.value)
-        local = previous.to_local(f.position)
-        lateral = local[1] * f.side.sign  # towards the stepping foot's own side
+        dx, dy, dz = _local(previous, f)
+        lateral = dy if f.side is Side.LEFT else -dy  # towards the stepping foot's own side
         if not lateral > lim.min_step_width:
             raise InvalidInputError(
                 f"{name}.position",
@@ -237,15 +270,15 @@ def _validate(plan: FootstepPlan) -> None:
                 f"{name}.position",
                 f"step width {lateral:.4g} m exceeds limits.max_step_width = {lim.max_step_width:g} m",
                 f.position.tolist())
-        if abs(local[0]) > lim.max_step_length:
+        if abs(dx) > lim.max_step_length:
             raise InvalidInputError(
                 f"{name}.position",
-                f"step length {abs(local[0]):.4g} m exceeds limits.max_step_length = {lim.max_step_length:g} m",
+                f"step length {abs(dx):.4g} m exceeds limits.max_step_length = {lim.max_step_length:g} m",
                 f.position.tolist())
-        if abs(local[2]) > lim.max_step_height:
+        if abs(dz) > lim.max_step_height:
             raise InvalidInputError(
                 f"{name}.position",
-                f"step height {abs(local[2]):.4g} m exceeds limits.max_step_height = {lim.max_step_height:g} m",
+                f"step height {abs(dz):.4g} m exceeds limits.max_step_height = {lim.max_step_height:g} m",
                 f.position.tolist())
         dyaw = math.remainder(f.yaw - previous.yaw, 2 * math.pi)
         if abs(dyaw) > lim.max_yaw_change:
@@ -253,6 +286,15 @@ def _validate(plan: FootstepPlan) -> None:
                 f"{name}.yaw", f"yaw change {dyaw:.4g} rad exceeds limits.max_yaw_change = "
                 f"{lim.max_yaw_change:g} rad", f.yaw)
         previous = f
+
+
+def _local(frame: Foothold, other: Foothold) -> tuple[float, float, float]:
+    """``other``'s sole centre in ``frame``'s yaw frame, as floats."""
+    c, s = math.cos(frame.yaw), math.sin(frame.yaw)
+    ox, oy, oz = frame.position.tolist()
+    px, py, pz = other.position.tolist()
+    dx, dy = px - ox, py - oy
+    return c * dx + s * dy, -s * dx + c * dy, pz - oz
 
 
 def _validate_foot(foot: FootGeometry) -> None:

@@ -12,8 +12,11 @@ drops the double supports, a zero ``t_initial_transfer`` the initial transfer.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from enum import IntEnum
+
+import numpy as np
 
 from dcm_drake.core.footstep_plan import FootstepPlan, Side
 
@@ -75,28 +78,56 @@ def next_phase(plan: FootstepPlan, phase: Phase, step: int) -> tuple[Phase, int]
     return next_phase(plan, *candidate)
 
 
-def phase_schedule(plan: FootstepPlan, t_start: float = 0.0) -> list[PhaseInterval]:
+def round_times(times):
+    """Phase times are rounded to 1e-12 s so that nominal times land exactly on control ticks."""
+    return np.round(np.asarray(times, dtype=float), 12)
+
+
+class PhaseSchedule(Sequence):
+    """All phases of a plan, from the initial transfer to the final stance (a sequence of
+    :class:`PhaseInterval`), with the phase start times also as an array ``t_starts``."""
+
+    def __init__(self, plan: FootstepPlan, t_start: float = 0.0):
+        N = plan.n_steps
+        phases, steps, durations = [], [], []
+        if plan.t_initial_transfer > 0.0:
+            phases.append([int(Phase.INITIAL_TRANSFER)]); steps.append([0]); durations.append([plan.t_initial_transfer])
+        k = np.arange(1, N + 1)
+        ss = plan.durations - plan.t_ds
+        if plan.t_ds > 0.0:
+            phases.append(np.tile([int(Phase.SINGLE_SUPPORT), int(Phase.DOUBLE_SUPPORT)], N))
+            steps.append(np.repeat(k, 2))
+            durations.append(np.column_stack([ss, np.full(N, plan.t_ds)]).ravel())
+        else:
+            phases.append(np.full(N, int(Phase.SINGLE_SUPPORT))); steps.append(k); durations.append(ss)
+        self.phases = np.concatenate(phases + [[int(Phase.STANCE)]]).astype(int)
+        self.steps = np.concatenate(steps + [[N + 1]]).astype(int)
+        self.durations = np.concatenate(durations + [[math.inf]])
+        self.t_starts = round_times(t_start + np.concatenate([[0.0], np.cumsum(self.durations[:-1])]))
+
+    def __len__(self) -> int:
+        return len(self.phases)
+
+    def __getitem__(self, i):
+        if isinstance(i, slice):
+            return [self[j] for j in range(*i.indices(len(self)))]
+        return PhaseInterval(Phase(int(self.phases[i])), int(self.steps[i]), float(self.t_starts[i]),
+                             float(self.durations[i]))
+
+    def index_at(self, t: float) -> int:
+        """The phase active at ``t`` (phases are right-open; clamped to the first)."""
+        return max(int(np.searchsorted(self.t_starts, t, side="right")) - 1, 0)
+
+
+def phase_schedule(plan: FootstepPlan, t_start: float = 0.0) -> PhaseSchedule:
     """All phases of the plan from the start of the initial transfer at ``t_start``."""
-    out = []
-    phase, step = next_phase(plan, Phase.STANCE, 0)
-    t = t_start
-    while phase is not Phase.STANCE:
-        d = phase_duration(plan, phase, step)
-        out.append(PhaseInterval(phase, step, t, d))
-        t = round(t + d, 12)  # nominal times land exactly on control ticks
-        phase, step = next_phase(plan, phase, step)
-    out.append(PhaseInterval(Phase.STANCE, step, t, math.inf))
-    return out
+    return PhaseSchedule(plan, t_start)
 
 
 def support_switch_times(plan: FootstepPlan, t_start: float = 0.0) -> list[float]:
     """The instantaneous support switch onto ``f_1 ... f_N`` (middle of each DS for alpha 0.5)."""
-    times = []
-    t = t_start + plan.t_initial_transfer - (1.0 - plan.alpha_ds_ini) * plan.t_ds
-    for duration in plan.step_durations:
-        t += duration
-        times.append(round(t, 12))
-    return times
+    t0 = t_start + plan.t_initial_transfer - (1.0 - plan.alpha_ds_ini) * plan.t_ds
+    return round_times(t0 + np.cumsum(plan.durations)).tolist()
 
 
 def swing_side(plan: FootstepPlan, step: int) -> Side:

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dcm_drake.core.dcm import GRAVITY
-from dcm_drake.core.generators.base import DcmGenerator, StepReference
+from dcm_drake.core.generators.base import DcmGenerator, StepReferences
 from dcm_drake.core.generators.continuous_double_support import ContinuousDoubleSupportGenerator
 from dcm_drake.core.generators.discontinuous import DiscontinuousGenerator
 from dcm_drake.core.generators.heel_to_toe import HeelToToeGenerator
@@ -23,5 +23,5 @@ def make_generator(name: str, delta_z_vrp: float, g: float = GRAVITY) -> DcmGene
     return GENERATORS[name](delta_z_vrp, g)
 
 
-__all__ = ["DcmGenerator", "StepReference", "GENERATORS", "make_generator",
+__all__ = ["DcmGenerator", "StepReferences", "GENERATORS", "make_generator",
            "DiscontinuousGenerator", "ContinuousDoubleSupportGenerator", "HeelToToeGenerator"]

@@ -1,11 +1,12 @@
 """The interface shared by the three DCM trajectory generators (Sections III, IV).
 
-A generator turns a :class:`~dcm_drake.core.preview.PreviewWindow` (computed when a
-step's single support starts, Section IV-C) into the DCM reference of that step's
-single support ``SS_k`` and double support ``DS_k``, each a
-:class:`~dcm_drake.core.dcm_spline.DcmSpline` in the phase's own time (from 0).
-The initial transfer (IT) is common: a cubic from the DCM at rest to the state the
-first single support starts in.
+A generator turns preview windows (computed when a step's single support starts,
+Section IV-C) into the DCM reference of that step's single support ``SS_k`` and
+double support ``DS_k``, each a :class:`~dcm_drake.core.dcm_spline.DcmSpline` in the
+phase's own time (from 0). Generators work on a
+:class:`~dcm_drake.core.preview.PreviewBatch` (all steps of a plan at once, or one
+window at run time). The initial transfer (IT) is common to all: a cubic (27) from
+the DCM at rest to the state the first single support starts in.
 """
 
 from __future__ import annotations
@@ -16,23 +17,36 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dcm_drake.core.dcm_spline import DcmSpline
-from dcm_drake.core.preview import PreviewWindow
+from dcm_drake.core.dcm_spline import DcmSpline, cubic_coefficients
+from dcm_drake.core.preview import PreviewBatch, PreviewWindow
 
 
 @dataclass(frozen=True)
-class StepReference:
-    """DCM reference of one step: ``single_support`` on ``[0, T_SS]`` and
-    ``double_support`` on ``[0, t_ds]`` (``None`` when ``t_ds = 0``)."""
+class StepReferences:
+    """References of ``B`` steps: single supports ``ss (B, 5, 3)`` of durations
+    ``ss_durations (B,)``; double supports of ``P`` pieces ``ds (B, P, 5, 3)`` with
+    durations ``ds_durations (P,)`` (``P = 0`` when ``t_ds = 0``); ``end_points (B, 3)``
+    where the DCM comes to rest (NaN unless the window is final)."""
 
-    step: int
-    single_support: DcmSpline
-    double_support: DcmSpline | None
-    end_point: np.ndarray | None  # where the DCM comes to rest, for the plan's last step
+    steps: np.ndarray
+    ss: np.ndarray
+    ss_durations: np.ndarray
+    ds: np.ndarray
+    ds_durations: np.ndarray
+    end_points: np.ndarray
+    omega: float
+
+    def single_support(self, b: int = 0) -> DcmSpline:
+        return DcmSpline.from_pieces(self.ss[b][None], [self.ss_durations[b]], self.omega)
+
+    def double_support(self, b: int = 0) -> DcmSpline | None:
+        if len(self.ds_durations) == 0:
+            return None
+        return DcmSpline.from_pieces(self.ds[b], self.ds_durations, self.omega)
 
 
 class DcmGenerator(ABC):
-    """One of ``disc`` / ``cds`` / ``ht``; stateless: all data come in the window."""
+    """One of ``disc`` / ``cds`` / ``ht``; stateless: all data come in the windows."""
 
     name: str = ""
     requires_double_support: bool = False
@@ -46,45 +60,64 @@ class DcmGenerator(ABC):
         self.omega = 1.0 / self.b
 
     @abstractmethod
-    def step_reference(self, window: PreviewWindow) -> StepReference:
-        """The reference of ``SS_k`` and ``DS_k`` for the window of step ``k``."""
+    def references(self, batch: PreviewBatch) -> StepReferences:
+        """The references of ``SS_k`` and ``DS_k`` for every window of the batch."""
 
-    def initial_transfer(self, window: PreviewWindow, dcm_start, duration: float) -> DcmSpline:
+    def step_reference(self, window: PreviewWindow) -> StepReferences:
+        """:meth:`references` for a single window (a batch of one)."""
+        return self.references(window.as_batch())
+
+    def initial_transfer(self, first_step: StepReferences, dcm_start, duration: float) -> DcmSpline:
         """Section IV-C: from rest at ``dcm_start`` to where ``SS_1`` starts, a cubic (27)."""
-        target, target_velocity = self.step_reference(window).single_support.start_state()
-        return DcmSpline.cubic(dcm_start, np.zeros(3), target, target_velocity, duration, self.omega)
+        target = first_step.single_support(0).start_state()
+        coeffs = cubic_coefficients(dcm_start, np.zeros(3), target[0], target[1], duration)
+        return DcmSpline.from_pieces(coeffs[None], [duration], self.omega)
 
     # ---- shared geometry --------------------------------------------------------------------
-    def centre_vrps(self, window: PreviewWindow) -> np.ndarray:
-        """Eq. (19): VRPs ``delta_z_vrp`` above the foot centres, shape ``(n, 3)``."""
-        return np.array([f.position for f in window.feet]) + np.array([0.0, 0.0, self.delta_z_vrp])
+    def centre_vrps(self, batch: PreviewBatch) -> np.ndarray:
+        """Eq. (19): VRPs ``delta_z_vrp`` above the foot centres, ``(B, n, 3)``."""
+        r = batch.positions.copy()
+        r[..., 2] += self.delta_z_vrp
+        return r
 
-    def end_point(self, window: PreviewWindow) -> np.ndarray:
-        """Section IV-D: the DCM comes to rest at the midpoint of the last two feet's VRPs."""
-        r = self.centre_vrps(window)
-        return 0.5 * (r[-2] + r[-1])
+    def end_points(self, batch: PreviewBatch, r: np.ndarray) -> np.ndarray:
+        """Section IV-D: the midpoint of the last two real feet's VRPs (every window)."""
+        b = np.arange(batch.size)
+        m = batch.n_feet
+        return 0.5 * (r[b, m - 2] + r[b, m - 1])
 
-    def exp_(self, t: float) -> float:
-        return math.exp(self.omega * t)
+    def decay(self, durations) -> np.ndarray:
+        """``exp(-omega t)`` as a column, for broadcasting against ``(B, 3)``."""
+        return np.exp(-self.omega * np.asarray(durations, dtype=float))[..., None]
 
-
-def recurse_centre(generator: DcmGenerator, window: PreviewWindow):
-    """Eq. (21) backwards over the window's centre VRPs.
-
-    Returns ``(r, xi_ini)``: ``r`` the VRPs ``(n, 3)``; ``xi_ini[i]`` the DCM at the
-    switch onto ``feet[i]`` (``xi_ini[i+1] = xi_eos[i]``). The terminal is the end
-    point (IV-D) for a final window, the last previewed VRP otherwise (III).
-    """
-    r = generator.centre_vrps(window)
-    n = len(r)
-    xi_ini = np.empty_like(r)
-    xi_ini[n - 1] = generator.end_point(window) if window.final else r[n - 1]
-    for i in range(n - 2, -1, -1):
-        xi_ini[i] = r[i] + math.exp(-generator.omega * window.support_durations[i]) * (xi_ini[i + 1] - r[i])
-    return r, xi_ini
+    def growth(self, duration: float) -> float:
+        return math.exp(self.omega * duration)
 
 
-def after_switch_vrp(generator: DcmGenerator, window: PreviewWindow, r: np.ndarray) -> np.ndarray:
-    """The (centre) VRP that holds right after the switch onto ``feet[1]``: the end
-    point if that foot is the plan's last one (the DCM is then at rest)."""
-    return generator.end_point(window) if (window.final and len(r) == 2) else r[1]
+def backward_recursion(generator: DcmGenerator, r: np.ndarray, durations: np.ndarray,
+                       terminal: np.ndarray) -> np.ndarray:
+    """Eq. (21) over every window: ``xi[:, i]``, the DCM at the switch onto point ``i``,
+    from ``xi[:, i] = r_i + exp(-omega T_i) (xi[:, i+1] - r_i)`` and ``xi[:, n-1] = terminal``.
+
+    A zero duration passes the DCM through unchanged (the padding of final windows)."""
+    xi = np.empty_like(r)
+    xi[:, -1] = terminal
+    decay = generator.decay(durations)
+    for i in range(r.shape[1] - 2, -1, -1):
+        xi[:, i] = r[:, i] + decay[:, i] * (xi[:, i + 1] - r[:, i])
+    return xi
+
+
+def centre_recursion(generator: DcmGenerator, batch: PreviewBatch):
+    """Eq. (21) over the centre VRPs. Returns ``(r, xi_ini, end, r_next)``:
+    ``xi_ini[:, i]`` is the DCM at the switch onto foot ``i`` (= ``xi_eos`` of foot
+    ``i - 1``); the terminal is the end point for final windows (IV-D) and the last
+    previewed VRP otherwise (III); ``r_next`` the VRP right after the switch onto
+    ``feet[1]`` (the end point when that foot is the plan's last)."""
+    r = generator.centre_vrps(batch)
+    end = generator.end_points(batch, r)
+    final = batch.final[:, None]
+    terminal = np.where(final, end, r[:, -1])
+    xi_ini = backward_recursion(generator, r, batch.durations, terminal)
+    r_next = np.where(final & (batch.n_feet == 2)[:, None], end, r[:, 1])
+    return r, xi_ini, np.where(final, end, np.nan), r_next

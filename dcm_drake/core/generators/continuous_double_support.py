@@ -10,27 +10,28 @@ external force (17) are continuous too.
 
 from __future__ import annotations
 
-import math
+import numpy as np
 
-from dcm_drake.core.dcm_spline import DcmSpline
-from dcm_drake.core.generators.base import DcmGenerator, StepReference, after_switch_vrp, recurse_centre
-from dcm_drake.core.preview import PreviewWindow
+from dcm_drake.core.dcm_spline import cubic_coefficients, exponential_coefficients
+from dcm_drake.core.generators.base import DcmGenerator, StepReferences, centre_recursion
+from dcm_drake.core.preview import PreviewBatch
 
 
 class ContinuousDoubleSupportGenerator(DcmGenerator):
     name = "cds"
     requires_double_support = True
 
-    def step_reference(self, window: PreviewWindow) -> StepReference:
+    def references(self, batch: PreviewBatch) -> StepReferences:
         w = self.omega
-        r, xi_ini = recurse_centre(self, window)
-        a, t_ds = window.alpha_ds_ini, window.t_ds
-        # Eq. (26) for the current foot: where the single support starts.
-        eo_ds_0 = r[0] + math.exp(w * (1.0 - a) * t_ds) * (xi_ini[0] - r[0])
-        ss = DcmSpline.exponential(r[0], eo_ds_0, window.single_support_duration, w)
+        r, xi_ini, end, r_next = centre_recursion(self, batch)
+        a, t_ds = batch.alpha_ds_ini, batch.t_ds
+        # Eq. (26) for the support foot: where the single support starts; then (22).
+        eo_ds_0 = r[:, 0] + self.growth((1.0 - a) * t_ds) * (xi_ini[:, 0] - r[:, 0])
+        ss = exponential_coefficients(r[:, 0], eo_ds_0)
         # Eqs. (25), (26) around the switch onto feet[1], joined by the cubic (27).
-        ini_ds = r[0] + math.exp(-w * a * t_ds) * (xi_ini[1] - r[0])
-        r_next = after_switch_vrp(self, window, r)
-        eo_ds = r_next + math.exp(w * (1.0 - a) * t_ds) * (xi_ini[1] - r_next)
-        ds = DcmSpline.cubic(ini_ds, w * (ini_ds - r[0]), eo_ds, w * (eo_ds - r_next), t_ds, w)
-        return StepReference(window.step, ss, ds, self.end_point(window) if window.final else None)
+        ini_ds = r[:, 0] + self.growth(-a * t_ds) * (xi_ini[:, 1] - r[:, 0])
+        eo_ds = r_next + self.growth((1.0 - a) * t_ds) * (xi_ini[:, 1] - r_next)
+        ds = cubic_coefficients(ini_ds, w * (ini_ds - r[:, 0]), eo_ds, w * (eo_ds - r_next),
+                                np.full(batch.size, t_ds))
+        return StepReferences(batch.steps, ss, batch.single_support_durations, ds[:, None],
+                              np.array([t_ds]), end, w)

@@ -8,28 +8,31 @@ supports of the walking state machine, ``alpha_ds_ini * t_ds`` into ``DS_k``).
 
 from __future__ import annotations
 
-import math
+import numpy as np
 
-from dcm_drake.core.dcm_spline import DcmSpline
-from dcm_drake.core.generators.base import DcmGenerator, StepReference, after_switch_vrp, recurse_centre
-from dcm_drake.core.preview import PreviewWindow
+from dcm_drake.core.dcm_spline import exponential_coefficients
+from dcm_drake.core.generators.base import DcmGenerator, StepReferences, centre_recursion
+from dcm_drake.core.preview import PreviewBatch
 
 
 class DiscontinuousGenerator(DcmGenerator):
     name = "disc"
 
-    def step_reference(self, window: PreviewWindow) -> StepReference:
-        w = self.omega
-        r, xi_ini = recurse_centre(self, window)
-        a, t_ds = window.alpha_ds_ini, window.t_ds
+    def references(self, batch: PreviewBatch) -> StepReferences:
+        r, xi_ini, end, r_next = centre_recursion(self, batch)
+        a, t_ds = batch.alpha_ds_ini, batch.t_ds
         # SS: eq. (22) on the support foot, starting (1 - a) t_ds after the switch onto it.
-        start = r[0] + math.exp(w * (1.0 - a) * t_ds) * (xi_ini[0] - r[0])
-        ss = DcmSpline.exponential(r[0], start, window.single_support_duration, w)
-        ds = None
-        if t_ds > 0.0:
-            before = DcmSpline.exponential(r[0], r[0] + math.exp(-w * a * t_ds) * (xi_ini[1] - r[0]),
-                                           a * t_ds, w)
-            r_next = after_switch_vrp(self, window, r)
-            after = DcmSpline.exponential(r_next, xi_ini[1], (1.0 - a) * t_ds, w)
-            ds = DcmSpline.concatenate([p for p, d in ((before, a), (after, 1 - a)) if d > 0.0])
-        return StepReference(window.step, ss, ds, self.end_point(window) if window.final else None)
+        ss_start = r[:, 0] + self.growth((1.0 - a) * t_ds) * (xi_ini[:, 0] - r[:, 0])
+        ss = exponential_coefficients(r[:, 0], ss_start)
+        # DS: the same exponential until the switch, then (22) on the next foot.
+        pieces, durations = [], []
+        if a * t_ds > 0.0:
+            before = r[:, 0] + self.growth(-a * t_ds) * (xi_ini[:, 1] - r[:, 0])
+            pieces.append(exponential_coefficients(r[:, 0], before))
+            durations.append(a * t_ds)
+        if (1.0 - a) * t_ds > 0.0:
+            pieces.append(exponential_coefficients(r_next, xi_ini[:, 1]))
+            durations.append((1.0 - a) * t_ds)
+        ds = np.stack(pieces, axis=1) if pieces else np.zeros((batch.size, 0, 5, 3))
+        return StepReferences(batch.steps, ss, batch.single_support_durations, ds, np.array(durations),
+                              end, self.omega)

@@ -15,56 +15,51 @@ feet (IV-D); otherwise it stops at the last previewed toe VRP (IV-B).
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
-from dcm_drake.core.dcm_spline import DcmSpline
-from dcm_drake.core.generators.base import DcmGenerator, StepReference
-from dcm_drake.core.preview import PreviewWindow
+from dcm_drake.core.dcm_spline import cubic_coefficients
+from dcm_drake.core.generators.base import DcmGenerator, StepReferences, backward_recursion
+from dcm_drake.core.preview import PreviewBatch
 
 
 class HeelToToeGenerator(DcmGenerator):
     name = "ht"
     requires_double_support = True
 
-    def heel_toe_vrps(self, window: PreviewWindow) -> tuple[np.ndarray, np.ndarray]:
-        dz = np.array([0.0, 0.0, self.delta_z_vrp])
-        heel = np.array([f.local_point((window.foot.heel_ecmp_offset, 0.0)) for f in window.feet]) + dz
-        toe = np.array([f.local_point((window.foot.toe_ecmp_offset, 0.0)) for f in window.feet]) + dz
-        return heel, toe
+    def heel_toe_vrps(self, batch: PreviewBatch) -> tuple[np.ndarray, np.ndarray]:
+        """Heel and toe VRPs ``(B, n, 3)``: the foot's eCMP points lifted by ``delta_z_vrp``."""
+        r = self.centre_vrps(batch)
+        direction = np.stack([np.cos(batch.yaws), np.sin(batch.yaws), np.zeros_like(batch.yaws)], axis=-1)
+        return (r + batch.foot.heel_ecmp_offset * direction, r + batch.foot.toe_ecmp_offset * direction)
 
-    def step_reference(self, window: PreviewWindow) -> StepReference:
+    def references(self, batch: PreviewBatch) -> StepReferences:
         w = self.omega
-        heel, toe = self.heel_toe_vrps(window)
-        n = len(window.feet)
-        a_ht, a, t_ds = window.alpha_ht, window.alpha_ds_ini, window.t_ds
-        T = window.support_durations
-        xi_ht = np.empty((n, 3))  # DCM at the switch onto heel i
-        end = self.end_point(window) if window.final else None
-        if window.final:
-            xi_ht[n - 1] = end
-            heel = heel.copy()
-            heel[n - 1] = end  # the last "heel" is the rest point: the DCM stays there
-        else:
-            xi_ht[n - 1] = heel[n - 1] + math.exp(-w * a_ht * T[n - 1]) * (toe[n - 1] - heel[n - 1])
-        for i in range(n - 2, -1, -1):
-            xi_th = toe[i] + math.exp(-w * (1.0 - a_ht) * T[i]) * (xi_ht[i + 1] - toe[i])
-            xi_ht[i] = heel[i] + math.exp(-w * a_ht * T[i]) * (xi_th - heel[i])
-
-        def eo_ds(i):  # eq. (30)
-            p = heel[i] + math.exp(w * (1.0 - a) * t_ds) * (xi_ht[i] - heel[i])
-            return p, w * (p - heel[i])
-
-        def ini_ds(i):  # eq. (29)
-            p = toe[i - 1] + math.exp(-w * a * t_ds) * (xi_ht[i] - toe[i - 1])
-            return p, w * (p - toe[i - 1])
-
-        p0, v0 = eo_ds(0)
-        p1, v1 = ini_ds(1)
-        ss = DcmSpline.cubic(p0, v0, p1, v1, window.single_support_duration, w)
-        ds = None
+        B, n = batch.size, batch.positions.shape[1]
+        a_ht, a, t_ds = batch.alpha_ht, batch.alpha_ds_ini, batch.t_ds
+        heel, toe = self.heel_toe_vrps(batch)
+        final = batch.final[:, None]
+        end = self.end_points(batch, self.centre_vrps(batch))
+        # Interleave heel and toe points: heel_i lasts a_ht T_i, toe_i (1 - a_ht) T_i.
+        points = np.empty((B, 2 * n, 3))
+        points[:, 0::2], points[:, 1::2] = heel, toe
+        durations = np.empty((B, 2 * n))
+        durations[:, 0::2], durations[:, 1::2] = a_ht * batch.durations, (1.0 - a_ht) * batch.durations
+        # Terminal: rest at the end point (final) or at the last previewed toe VRP.
+        terminal = np.where(final, end, toe[:, -1])
+        xi = backward_recursion(self, points, durations, terminal)
+        xi_ht = xi[:, 0::2]  # DCM at the switch onto each heel
+        # A final window's last foot is the rest point: the DCM stays there after the switch.
+        heel_1 = np.where(final & (batch.n_feet == 2)[:, None], end, heel[:, 1])
+        growth_end, decay_ini = self.growth((1.0 - a) * t_ds), self.growth(-a * t_ds)
+        eo_ds_0 = heel[:, 0] + growth_end * (xi_ht[:, 0] - heel[:, 0])  # eq. (30), support foot
+        ini_ds_1 = toe[:, 0] + decay_ini * (xi_ht[:, 1] - toe[:, 0])  # eq. (29)
+        eo_ds_1 = heel_1 + growth_end * (xi_ht[:, 1] - heel_1)  # eq. (30), next foot
+        v_eo_0, v_ini_1, v_eo_1 = w * (eo_ds_0 - heel[:, 0]), w * (ini_ds_1 - toe[:, 0]), w * (eo_ds_1 - heel_1)
+        ss = cubic_coefficients(eo_ds_0, v_eo_0, ini_ds_1, v_ini_1, batch.single_support_durations)
         if t_ds > 0.0:
-            p2, v2 = eo_ds(1)
-            ds = DcmSpline.cubic(p1, v1, p2, v2, t_ds, w)
-        return StepReference(window.step, ss, ds, end)
+            ds = cubic_coefficients(ini_ds_1, v_ini_1, eo_ds_1, v_eo_1, np.full(B, t_ds))[:, None]
+            ds_durations = np.array([t_ds])
+        else:
+            ds, ds_durations = np.zeros((B, 0, 5, 3)), np.zeros(0)
+        return StepReferences(batch.steps, ss, batch.single_support_durations, ds, ds_durations,
+                              np.where(final, end, np.nan), w)
