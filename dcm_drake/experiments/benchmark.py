@@ -1,0 +1,118 @@
+"""Performance figures, each next to a peer measured in the same run where one exists.
+
+``diagrams/benchmark.py`` (and ``dcm-walk bench``) print them; every function returns
+plain dicts so the figures can be written to JSON. Times are medians of repeated runs
+(``time.perf_counter``); they vary by about 20 % from run to run on a 2-core machine.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+
+def median_time(fn, repeats: int, warmup: int = 2) -> float:
+    """Median wall time of ``fn()`` in seconds."""
+    for _ in range(warmup):
+        fn()
+    samples = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        samples.append(time.perf_counter() - t0)
+    return float(np.median(samples))
+
+
+def per_call_time(fn, calls: int, repeats: int = 7) -> float:
+    """Median over ``repeats`` of the mean time of one call in a loop of ``calls``."""
+    def loop():
+        for _ in range(calls):
+            fn()
+    return median_time(loop, repeats, warmup=1) / calls
+
+
+def zmp_reference(plan, delta_z_vrp: float):
+    """A ZMP trajectory for Drake's ZmpPlanner with our plan's timing: a first-order
+    hold through the foot centres (midpoint -> f_0 during the initial transfer, f_{k-1}
+    -> f_k during DS_k, to the final midpoint in the last DS), then 1 s at rest."""
+    from pydrake.trajectories import PiecewisePolynomial
+
+    from dcm_drake.core.walking_phases import Phase, phase_schedule
+
+    feet = plan.sequence_positions[:, :2]
+    start = 0.5 * (plan.initial_left.position[:2] + plan.initial_right.position[:2])
+    end = 0.5 * (feet[-2] + feet[-1])
+    times, points = [0.0], [start]
+    for interval in phase_schedule(plan):
+        if interval.phase is Phase.INITIAL_TRANSFER:
+            times.append(interval.t_end); points.append(feet[0])
+        elif interval.phase is Phase.DOUBLE_SUPPORT:
+            k = interval.step
+            times += [interval.t_start, interval.t_end]
+            points += [feet[k - 1], feet[k] if k < plan.n_steps else end]
+        elif interval.phase is Phase.STANCE:
+            times.append(interval.t_start + 1.0); points.append(end)
+    return PiecewisePolynomial.FirstOrderHold(times, np.array(points).T)
+
+
+def bench_dcm_reference(n_steps: int = 100, repeats: int = 30) -> dict:
+    """Issue 2: plan + generator build and per-tick query for a ``n_steps`` straight walk,
+    next to ``pydrake.planning.ZmpPlanner`` on the same footsteps and timing."""
+    from pydrake.planning import ZmpPlanner
+
+    from dcm_drake.core.dcm_trajectory import plan_dcm_trajectory
+    from dcm_drake.core.footstep_plan import straight_walk
+    from dcm_drake.core.generators import make_generator
+    from dcm_drake.core.preview import preview_window
+
+    dz = 0.8
+    plan = straight_walk(n_steps, 0.3, 0.2, t_step=0.8, t_ds=0.2)
+    out = {"n_steps": n_steps, "plan_build_ms": 1e3 * median_time(lambda: straight_walk(n_steps, 0.3, 0.2), repeats)}
+    t_query = np.linspace(0.0, plan.n_steps * 0.8, 997)
+    for name in ("disc", "cds", "ht"):
+        build = median_time(lambda: plan_dcm_trajectory(plan, name, delta_z_vrp=dz, n_preview=4), repeats)
+        traj = plan_dcm_trajectory(plan, name, delta_z_vrp=dz, n_preview=4)
+        generator = make_generator(name, dz)
+        window = preview_window(plan, n_steps // 2)
+        step_ms = 1e3 * median_time(lambda: generator.step_reference(window), 200)
+        phase_spline = generator.step_reference(window).single_support()
+        it = iter(np.tile(t_query, 1000))
+        query_whole = per_call_time(lambda: traj.spline.evaluate(next(it)), 5000)
+        taus = iter(np.tile(np.linspace(0, 0.59, 101), 1000))
+        query_phase = per_call_time(lambda: phase_spline.evaluate(next(taus)), 5000)
+        out[name] = {"build_ms": 1e3 * build, "step_reference_ms": step_ms,
+                     "query_us": 1e6 * query_phase, "query_whole_walk_us": 1e6 * query_whole}
+    zmp = zmp_reference(plan, dz)
+    x0 = np.array([0.0, 0.0, 0.0, 0.0])
+    planner = ZmpPlanner()
+    out["zmp_planner"] = {"plan_ms": 1e3 * median_time(lambda: ZmpPlanner().Plan(zmp, x0, dz), max(5, repeats // 3))}
+    planner.Plan(zmp, x0, dz)
+    x = np.zeros(4)
+    it = iter(np.tile(t_query, 1000))
+
+    def zmp_tick():
+        t = next(it)
+        planner.get_nominal_com(t)
+        planner.ComputeOptimalCoMdd(t, x)
+
+    out["zmp_planner"]["query_us"] = 1e6 * per_call_time(zmp_tick, 5000)
+    return out
+
+
+def format_dcm_reference(r: dict) -> str:
+    z = r["zmp_planner"]
+    lines = [f"DCM reference, {r['n_steps']}-step straight walk (0.3 m, t_step 0.8 s, t_DS 0.2 s, preview 4)",
+             f"  footstep plan build + validation: {r['plan_build_ms']:.3f} ms",
+             f"  {'':34}{'build [ms]':>12}{'query [us]':>12}{'build ratio':>13}{'query ratio':>13}"]
+    for name in ("disc", "cds", "ht"):
+        d = r[name]
+        build = r["plan_build_ms"] + d["build_ms"]
+        lines.append(f"  dcm_drake {name:<5} plan + all steps   {build:12.3f}{d['query_us']:12.2f}"
+                     f"{build / z['plan_ms']:13.2f}{d['query_us'] / z['query_us']:13.2f}")
+    lines.append(f"  {'ZmpPlanner Plan / CoM+CoMdd query':<34}{z['plan_ms']:12.3f}{z['query_us']:12.2f}{1:13.2f}{1:13.2f}")
+    lines.append("  per step at run time (Section IV-C): " + ", ".join(
+        f"{n} {r[n]['step_reference_ms'] * 1e3:.0f} us" for n in ("disc", "cds", "ht"))
+        + "; query on the whole-walk spline: " + ", ".join(f"{n} {r[n]['query_whole_walk_us']:.2f} us"
+                                                          for n in ("disc", "cds", "ht")))
+    return "\n".join(lines)

@@ -1,0 +1,41 @@
+#!/usr/bin/env python3
+"""Performance figures of dcm_drake next to peers measured in the same run.
+
+    python diagrams/benchmark.py [--only reference] [--out DIR]
+
+Sections: ``reference`` (DCM plan build and per-tick query vs Drake's ZmpPlanner).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from dcm_drake.experiments import benchmark as bench
+
+SECTIONS = {
+    "reference": (bench.bench_dcm_reference, bench.format_dcm_reference),
+}
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--only", choices=sorted(SECTIONS), action="append", help="run only these sections")
+    parser.add_argument("--out", type=Path, help="write DIR/bench.json")
+    args = parser.parse_args(argv)
+    results = {}
+    for name in args.only or SECTIONS:
+        run, fmt = SECTIONS[name]
+        results[name] = run()
+        print(fmt(results[name]), flush=True)
+    if args.out:
+        args.out.mkdir(parents=True, exist_ok=True)
+        (args.out / "bench.json").write_text(json.dumps(results, indent=2))
+        print(f"wrote {args.out / 'bench.json'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
