@@ -271,6 +271,10 @@ class RobotModel:
     nominal_stance_width: float  # lateral distance of the sole centres in the nominal posture
     mu: float
 
+    def __repr__(self) -> str:
+        return (f"RobotModel(model={Path(self.config.model).name!r}, instance={int(self.instance)}, "
+                f"nq={self.nq}, nv={self.nv}, nu={self.nu})")
+
     @property
     def feet(self) -> tuple[FootModel, FootModel]:
         return (self.left_foot, self.right_foot)
@@ -417,7 +421,10 @@ def _set_nominal(plant, model: RobotModel, context, X_W_base: RigidTransform) ->
 
 
 def _planar_pose(field: str, xy_yaw, ground_z: float) -> RigidTransform:
-    values = np.asarray(xy_yaw, dtype=float)
+    try:
+        values = np.asarray(xy_yaw, dtype=float)
+    except (TypeError, ValueError):
+        raise InvalidInputError(field, "must be (x, y, yaw) numbers", xy_yaw) from None
     if values.shape != (3,):
         raise InvalidInputError(field, "must be (x, y, yaw)", xy_yaw)
     require_finite(field, values)
@@ -425,7 +432,10 @@ def _planar_pose(field: str, xy_yaw, ground_z: float) -> RigidTransform:
 
 
 def _pose_error(X_actual: RigidTransform, X_desired: RigidTransform) -> np.ndarray:
-    """[rotation vector of R_desired^T R_actual expressed in world; position error] (6,)."""
+    """[rotation vector of R_actual R_desired^T (world frame); position error] (6,).
+
+    Matches the world-frame spatial velocity Jacobian [w; v] used by the polish.
+    """
     R_err = X_actual.rotation().multiply(X_desired.rotation().inverse())
     angle_axis = R_err.ToAngleAxis()
     return np.concatenate([angle_axis.angle() * angle_axis.axis(),
@@ -589,7 +599,9 @@ def non_foot_contacts(plant: MultibodyPlant, model: RobotModel, contact_results)
     """Names of the robot's bodies other than the feet that are in contact (e.g. a fall).
 
     ``contact_results``: the value of ``plant.get_contact_results_output_port()``
-    (point contact). Contacts between two non-robot bodies are ignored.
+    (point contact). Contacts between two non-robot bodies are ignored. With the
+    default ``use_sampled_output_ports=True`` the port reports the contacts of
+    the last simulated step, not of positions set in the context since.
     """
     feet = {f.body.index() for f in model.feet}
     robot = set(plant.GetBodyIndices(model.instance))
