@@ -42,6 +42,7 @@ class PreviewWindow:
     alpha_ds_ini: float
     alpha_ht: float
     foot: FootGeometry
+    t_initial_transfer: float = 0.0
 
     @property
     def single_support_duration(self) -> float:
@@ -116,6 +117,7 @@ def preview_window(plan: FootstepPlan, step: int, n_preview: int | None = DEFAUL
         alpha_ds_ini=plan.alpha_ds_ini,
         alpha_ht=plan.alpha_ht,
         foot=plan.foot,
+        t_initial_transfer=plan.t_initial_transfer,
     )
 
 

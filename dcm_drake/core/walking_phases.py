@@ -34,8 +34,9 @@ class Phase(IntEnum):
 
 @dataclass(frozen=True)
 class PhaseInterval:
-    """One phase of the walk: ``step`` is 0 for the initial transfer and the stance
-    before it, ``k`` for ``SS_k`` / ``DS_k`` and ``N + 1`` for the final stance."""
+    """One phase of the walk. ``step`` is ``k`` for ``SS_k`` / ``DS_k``, the step it
+    prepares (1) for the initial transfer, and the number of completed steps for a
+    stance (0 before the walk, ``N`` after it)."""
 
     phase: Phase
     step: int
@@ -61,18 +62,19 @@ def phase_duration(plan: FootstepPlan, phase: Phase, step: int) -> float:
 def next_phase(plan: FootstepPlan, phase: Phase, step: int) -> tuple[Phase, int]:
     """The transition of Fig. 8 that follows ``(phase, step)``; zero-length phases are skipped.
 
-    ``(STANCE, 0)`` is the stance before the walk, ``(STANCE, N + 1)`` the one after it.
+    A stance with ``k`` completed steps is left for the initial transfer of step
+    ``k + 1`` when the plan has more steps; otherwise it persists.
     """
     if phase is Phase.STANCE:
-        if step != 0:
+        if step >= plan.n_steps:
             return phase, step
-        candidate = (Phase.INITIAL_TRANSFER, 0)
+        candidate = (Phase.INITIAL_TRANSFER, step + 1)
     elif phase is Phase.INITIAL_TRANSFER:
-        candidate = (Phase.SINGLE_SUPPORT, 1)
+        candidate = (Phase.SINGLE_SUPPORT, step)
     elif phase is Phase.SINGLE_SUPPORT:
         candidate = (Phase.DOUBLE_SUPPORT, step)
     else:
-        candidate = (Phase.SINGLE_SUPPORT, step + 1) if step < plan.n_steps else (Phase.STANCE, plan.n_steps + 1)
+        candidate = (Phase.SINGLE_SUPPORT, step + 1) if step < plan.n_steps else (Phase.STANCE, plan.n_steps)
     if candidate[0] is Phase.STANCE or phase_duration(plan, *candidate) > 0.0:
         return candidate
     return next_phase(plan, *candidate)
@@ -91,7 +93,7 @@ class PhaseSchedule(Sequence):
         N = plan.n_steps
         phases, steps, durations = [], [], []
         if plan.t_initial_transfer > 0.0:
-            phases.append([int(Phase.INITIAL_TRANSFER)]); steps.append([0]); durations.append([plan.t_initial_transfer])
+            phases.append([int(Phase.INITIAL_TRANSFER)]); steps.append([1]); durations.append([plan.t_initial_transfer])
         k = np.arange(1, N + 1)
         ss = plan.durations - plan.t_ds
         if plan.t_ds > 0.0:
@@ -101,7 +103,7 @@ class PhaseSchedule(Sequence):
         else:
             phases.append(np.full(N, int(Phase.SINGLE_SUPPORT))); steps.append(k); durations.append(ss)
         self.phases = np.concatenate(phases + [[int(Phase.STANCE)]]).astype(int)
-        self.steps = np.concatenate(steps + [[N + 1]]).astype(int)
+        self.steps = np.concatenate(steps + [[N]]).astype(int)
         self.durations = np.concatenate(durations + [[math.inf]])
         self.t_starts = round_times(t_start + np.concatenate([[0.0], np.cumsum(self.durations[:-1])]))
 

@@ -1,0 +1,1 @@
+"""Functions that build Drake diagrams (no global state: each call builds a new one)."""

@@ -1,0 +1,103 @@
+"""The DCM trajectory generator (Sections III, IV) as a Drake system."""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import LeafSystem, ValueProducer
+
+from dcm_drake.core.dcm import GRAVITY
+from dcm_drake.core.dcm_spline import DcmSpline
+from dcm_drake.core.generators import make_generator
+from dcm_drake.core.preview import PreviewWindow
+from dcm_drake.core.walking_phases import Phase
+from dcm_drake.systems.walking_state_machine import SupportState
+
+
+class DcmTrajectoryGenerator(LeafSystem):
+    """Generator ``disc``, ``cds`` or ``ht`` (chosen at construction).
+
+    Inputs: ``phase``, ``time_in_phase`` (vectors of size 1), ``support`` (abstract
+    :class:`SupportState`), ``previewed_steps`` (abstract :class:`PreviewWindow`), all
+    from :class:`WalkingStateMachine`. Outputs: ``dcm_desired``,
+    ``dcm_velocity_desired``, ``vrp_desired`` (24), ``ecmp_desired`` (11).
+
+    The step's reference points are computed once per window (at each SS start) in a
+    Drake cache entry that depends only on ``previewed_steps``; the initial transfer's
+    cubic in one that also depends on ``support`` (where the feet are); each tick
+    evaluates the current phase's spline at ``time_in_phase``. In a stance the DCM
+    rests ``delta_z_vrp`` above the midpoint of the feet.
+    """
+
+    def __init__(self, generator: str = "cds", delta_z_vrp: float = 0.8, g: float = GRAVITY):
+        super().__init__()
+        self.generator = make_generator(generator, delta_z_vrp, g)
+        self.delta_z_vrp = float(delta_z_vrp)
+        self._phase = self.DeclareVectorInputPort("phase", 1)
+        self._time = self.DeclareVectorInputPort("time_in_phase", 1)
+        self._support = self.DeclareAbstractInputPort("support", AbstractValue.Make(None))
+        self._window = self.DeclareAbstractInputPort("previewed_steps", AbstractValue.Make(None))
+        window_ticket = self.input_port_ticket(self._window.get_index())
+        self._step = self.DeclareCacheEntry(
+            "step_reference", ValueProducer(allocate=lambda: AbstractValue.Make(None), calc=self._calc_step),
+            prerequisites_of_calc={window_ticket})
+        self._transfer = self.DeclareCacheEntry(
+            "initial_transfer", ValueProducer(allocate=lambda: AbstractValue.Make(None), calc=self._calc_transfer),
+            prerequisites_of_calc={window_ticket, self.input_port_ticket(self._support.get_index())})
+        self._sample = self.DeclareCacheEntry(
+            "reference_sample", ValueProducer(allocate=lambda: AbstractValue.Make(np.zeros((2, 3))),
+                                              calc=self._calc_sample),
+            prerequisites_of_calc={self.all_sources_ticket()})
+        b = self.generator.b
+        dz = np.array([0.0, 0.0, self.delta_z_vrp])
+        self.DeclareVectorOutputPort("dcm_desired", 3, lambda c, y: y.SetFromVector(self._sample.Eval(c)[0]))
+        self.DeclareVectorOutputPort("dcm_velocity_desired", 3,
+                                     lambda c, y: y.SetFromVector(self._sample.Eval(c)[1]))
+        self.DeclareVectorOutputPort("vrp_desired", 3,
+                                     lambda c, y: y.SetFromVector(self._vrp(c, b)))
+        self.DeclareVectorOutputPort("ecmp_desired", 3,
+                                     lambda c, y: y.SetFromVector(self._vrp(c, b) - dz))
+
+    def _vrp(self, context, b):
+        s = self._sample.Eval(context)
+        return s[0] - b * s[1]
+
+    def _rest_point(self, context) -> np.ndarray:
+        support: SupportState = self._support.Eval(context)
+        return support.midpoint() + np.array([0.0, 0.0, self.delta_z_vrp])
+
+    def _calc_step(self, context, value):
+        """(single support, double support) splines of the window's step (Section IV-C)."""
+        window: PreviewWindow | None = self._window.Eval(context)
+        if window is None:
+            value.set_value(None)
+            return
+        refs = self.generator.step_reference(window)
+        value.set_value((refs, refs.single_support(0), refs.double_support(0)))
+
+    def _calc_transfer(self, context, value):
+        window: PreviewWindow | None = self._window.Eval(context)
+        step = self._step.Eval(context)
+        if window is None or not window.t_initial_transfer > 0.0:
+            value.set_value(None)
+            return
+        value.set_value(self.generator.initial_transfer(step[0], self._rest_point(context),
+                                                        window.t_initial_transfer))
+
+    def _spline(self, context, phase: Phase) -> DcmSpline | None:
+        if phase is Phase.STANCE:
+            return None
+        if phase is Phase.INITIAL_TRANSFER:
+            return self._transfer.Eval(context)
+        step = self._step.Eval(context)
+        return step[1] if phase is Phase.SINGLE_SUPPORT else step[2]
+
+    def _calc_sample(self, context, value):
+        phase = Phase(int(round(self._phase.Eval(context)[0])))
+        spline = self._spline(context, phase)
+        if spline is None:
+            out = np.zeros((2, 3))
+            out[0] = self._rest_point(context)
+        else:
+            out = spline.evaluate(self._time.Eval(context)[0])
+        value.set_value(out)

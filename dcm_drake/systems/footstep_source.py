@@ -1,0 +1,72 @@
+"""The footstep source: holds the validated footstep plan in Drake state."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import EventStatus, LeafSystem
+
+from dcm_drake.core.footstep_plan import Foothold, FootstepPlan
+from dcm_drake.errors import InvalidInputError
+
+
+@dataclass(frozen=True)
+class StepAdjustment:
+    """A request to move ``steps[index]`` (0-based) of the plan to ``foothold``."""
+
+    index: int
+    foothold: Foothold
+
+
+class FootstepSource(LeafSystem):
+    """Output ``footstep_plan`` (abstract :class:`FootstepPlan`).
+
+    The plan lives in the context's abstract state. Upcoming steps can be changed while
+    the simulation runs, either through the optional abstract input ``step_adjustment``
+    (a :class:`StepAdjustment` or ``None``, applied by a periodic update every
+    ``period``) or from a script between ``AdvanceTo`` calls with :meth:`set_plan` /
+    :meth:`adjust_step`. Every change builds a new, re-validated plan
+    (:class:`~dcm_drake.errors.InvalidInputError` if it breaks a rule).
+    """
+
+    def __init__(self, plan: FootstepPlan, period: float = 1e-3):
+        super().__init__()
+        if not isinstance(plan, FootstepPlan):
+            raise InvalidInputError("FootstepSource.plan", "must be a FootstepPlan", type(plan).__name__)
+        self._plan_index = self.DeclareAbstractState(AbstractValue.Make(plan))
+        self.DeclareAbstractOutputPort(
+            "footstep_plan", lambda: AbstractValue.Make(plan), self._calc_plan,
+            prerequisites_of_calc={self.abstract_state_ticket(self._plan_index)})
+        self._adjust_port = self.DeclareAbstractInputPort("step_adjustment", AbstractValue.Make(None))
+        self.DeclarePeriodicUnrestrictedUpdateEvent(period, 0.0, self._apply_adjustment)
+
+    def get_plan(self, context) -> FootstepPlan:
+        return context.get_abstract_state(self._plan_index).get_value()
+
+    def set_plan(self, context, plan: FootstepPlan) -> None:
+        if not isinstance(plan, FootstepPlan):
+            raise InvalidInputError("FootstepSource.plan", "must be a FootstepPlan", type(plan).__name__)
+        context.get_mutable_abstract_state(self._plan_index).set_value(plan)
+
+    def adjust_step(self, context, index: int, foothold: Foothold) -> FootstepPlan:
+        plan = self.get_plan(context).with_step(index, foothold)
+        self.set_plan(context, plan)
+        return plan
+
+    def _calc_plan(self, context, output):
+        output.set_value(self.get_plan(context))
+
+    def _apply_adjustment(self, context, state):
+        if not self._adjust_port.HasValue(context):
+            return EventStatus.DidNothing()
+        request = self._adjust_port.Eval(context)
+        if request is None:
+            return EventStatus.DidNothing()
+        plan = self.get_plan(context)
+        current = plan.steps[request.index]
+        if (current.side is request.foothold.side and current.yaw == request.foothold.yaw
+                and (current.position == request.foothold.position).all()):
+            return EventStatus.DidNothing()
+        state.get_mutable_abstract_state(self._plan_index).set_value(plan.with_step(request.index, request.foothold))
+        return EventStatus.Succeeded()

@@ -1,0 +1,119 @@
+"""The perturbations of Section VI (each its own system) and timed disturbances.
+
+- constant unknown external force (41): Drake's ``ConstantVectorSource`` + ``Adder``
+  (see :mod:`dcm_drake.builders.reduced_model`), or :class:`ForceWindows` for forces
+  that act during time windows;
+- CoM measurement offset (37), (38): :func:`ComMeasurementOffset_`;
+- mass estimate ``(1 + d_m) m`` (49): :func:`estimated_mass`, the controller's parameter;
+- first-order force lag (44): :func:`ForceLag_`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.systems.framework import LeafSystem, LeafSystem_
+from pydrake.systems.scalar_conversion import TemplateSystem
+
+from dcm_drake.systems import SCALARS
+from dcm_drake.errors import InvalidInputError, require_finite, require_positive
+
+
+def estimated_mass(mass: float, d_m: float) -> float:
+    """Eq. (49): ``m_hat = (1 + d_m) m``; ``d_m > -1`` (a positive estimate)."""
+    require_finite("d_m", d_m)
+    if not d_m > -1.0:
+        raise InvalidInputError("d_m", "must be > -1 (the estimated mass must be positive)", d_m)
+    return (1.0 + d_m) * mass
+
+
+@TemplateSystem.define("ForceLag_", T_list=SCALARS)
+def ForceLag_(T):
+    class Impl(LeafSystem_[T]):
+        """Eq. (44): ``F_dot = -k_f (F - F_c)``. Input ``force_command``, output ``force``,
+        continuous state ``F`` (3)."""
+
+        def _construct(self, k_f: float, converter=None):
+            LeafSystem_[T].__init__(self, converter)
+            self.k_f = require_positive("ForceLag.k_f", k_f)
+            self._command = self.DeclareVectorInputPort("force_command", 3)
+            self.DeclareContinuousState(3)
+            self.DeclareVectorOutputPort(
+                "force", 3, lambda c, y: y.SetFromVector(c.get_continuous_state_vector().CopyToVector()),
+                prerequisites_of_calc={self.xc_ticket()})
+
+        def _construct_copy(self, other, converter=None):
+            Impl._construct(self, other.k_f, converter=converter)
+
+        def DoCalcTimeDerivatives(self, context, derivatives):
+            f = context.get_continuous_state_vector().CopyToVector()
+            derivatives.get_mutable_vector().SetFromVector(-self.k_f * (f - self._command.Eval(context)))
+
+    return Impl
+
+
+ForceLag = ForceLag_[None]
+
+
+@TemplateSystem.define("ComMeasurementOffset_", T_list=SCALARS)
+def ComMeasurementOffset_(T):
+    class Impl(LeafSystem_[T]):
+        """Eqs. (37), (38): ``x_hat = x + delta_x``, ``x_hat_dot = x_dot + delta_x_dot``
+        (constant offsets). Inputs ``com_position``, ``com_velocity``; outputs
+        ``com_position_estimated``, ``com_velocity_estimated``."""
+
+        def _construct(self, delta_x=(0.0, 0.0, 0.0), delta_x_dot=(0.0, 0.0, 0.0), converter=None):
+            LeafSystem_[T].__init__(self, converter)
+            self.delta_x = np.asarray(delta_x, dtype=float).reshape(3)
+            self.delta_x_dot = np.asarray(delta_x_dot, dtype=float).reshape(3)
+            require_finite("ComMeasurementOffset.delta_x", self.delta_x)
+            require_finite("ComMeasurementOffset.delta_x_dot", self.delta_x_dot)
+            self._x = self.DeclareVectorInputPort("com_position", 3)
+            self._v = self.DeclareVectorInputPort("com_velocity", 3)
+            self.DeclareVectorOutputPort("com_position_estimated", 3,
+                                         lambda c, y: y.SetFromVector(self._x.Eval(c) + self.delta_x))
+            self.DeclareVectorOutputPort("com_velocity_estimated", 3,
+                                         lambda c, y: y.SetFromVector(self._v.Eval(c) + self.delta_x_dot))
+
+        def _construct_copy(self, other, converter=None):
+            Impl._construct(self, other.delta_x, other.delta_x_dot, converter=converter)
+
+    return Impl
+
+
+ComMeasurementOffset = ComMeasurementOffset_[None]
+
+
+@dataclass(frozen=True)
+class ForceWindow:
+    """A constant force ``force`` [N] acting from ``t_start`` to ``t_end`` [s]."""
+
+    t_start: float
+    t_end: float
+    force: tuple[float, float, float]
+
+    def __post_init__(self):
+        require_finite("ForceWindow.t_start", self.t_start)
+        require_finite("ForceWindow.force", self.force)
+        if not self.t_end > self.t_start:
+            raise InvalidInputError("ForceWindow.t_end", f"must be > t_start = {self.t_start:g} s", self.t_end)
+
+
+class ForceWindows(LeafSystem):
+    """Output ``force`` (3): the sum of the :class:`ForceWindow` s active at the context time."""
+
+    def __init__(self, windows=()):
+        super().__init__()
+        self.windows = tuple(windows)
+        self.DeclareVectorOutputPort("force", 3, self._calc, prerequisites_of_calc={self.time_ticket()})
+
+    def force_at(self, t: float) -> np.ndarray:
+        f = np.zeros(3)
+        for w in self.windows:
+            if w.t_start <= t < w.t_end:
+                f += w.force
+        return f
+
+    def _calc(self, context, output):
+        output.SetFromVector(self.force_at(context.get_time()))
