@@ -280,11 +280,12 @@ def test_standing_configuration_default(setup):
     np.testing.assert_allclose(q[model.posture_q_indices], model.nominal_posture, atol=1e-12)
     X_WP = model.pelvis_body.EvalPoseInWorld(context)
     assert X_WP.rotation().IsNearlyIdentity(1e-12)
-    assert 0.85 <= X_WP.translation()[2] <= 0.95
+    # Pelvis height: legs of 2 x 0.40 m bent by a = 0.64 rad plus ankle and hip offsets.
+    assert 0.75 <= X_WP.translation()[2] <= 0.82
     com = com_position(plant, context, model)
     assert abs(com[0]) < 0.03 and abs(com[1]) < 1e-9  # over the support polygon centre
     h = com_height_standing(plant, model)
-    assert h == pytest.approx(com[2]) and 0.85 <= h <= 0.95
+    assert h == pytest.approx(com[2]) and 0.79 <= h <= 0.81  # the walking delta_z_vrp = 0.80 m
 
 
 def test_standing_configuration_moved_and_turned(setup):

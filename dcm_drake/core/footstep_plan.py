@@ -47,6 +47,10 @@ class Side(str, Enum):
 class Foothold:
     """A foot placement: sole centre ``position`` (world, m), ``yaw`` (rad), ``side``."""
 
+    def __deepcopy__(self, memo):
+        return self  # immutable: Drake's copies of abstract values may share it
+
+
     position: np.ndarray
     yaw: float
     side: Side
@@ -80,6 +84,10 @@ class FootGeometry:
     along the foot's x axis, relative to the sole centre (m).
     """
 
+    def __deepcopy__(self, memo):
+        return self  # immutable: Drake's copies of abstract values may share it
+
+
     length: float = 0.22
     width: float = 0.10
     heel_ecmp_offset: float = -0.05
@@ -94,6 +102,10 @@ class PlanLimits:
     is taken from; the step height is the vertical change between them.
     """
 
+    def __deepcopy__(self, memo):
+        return self  # immutable: Drake's copies of abstract values may share it
+
+
     max_step_length: float = 0.9
     max_step_width: float = 0.6
     min_step_width: float = 0.0
@@ -104,6 +116,10 @@ class PlanLimits:
 @dataclass(frozen=True)
 class FootstepPlan:
     """Initial stance, footholds and timing of a walk (validated at construction)."""
+
+    def __deepcopy__(self, memo):
+        return self  # immutable: Drake's copies of abstract values may share it
+
 
     initial_left: Foothold
     initial_right: Foothold

@@ -34,6 +34,10 @@ class PreviewWindow:
     last foot) and ``len(feet)`` otherwise.
     """
 
+    def __deepcopy__(self, memo):
+        return self  # immutable: Drake's copies of abstract values may share it
+
+
     step: int
     feet: tuple[Foothold, ...]
     support_durations: tuple[float, ...]
@@ -70,6 +74,10 @@ class PreviewBatch:
     support durations: the backward recursion (21) passes the terminal DCM through
     such virtual feet unchanged.
     """
+
+    def __deepcopy__(self, memo):
+        return self  # immutable: Drake's copies of abstract values may share it
+
 
     steps: np.ndarray  # (B,)
     positions: np.ndarray  # (B, n, 3)

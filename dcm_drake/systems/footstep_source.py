@@ -15,6 +15,10 @@ from dcm_drake.errors import InvalidInputError
 class StepAdjustment:
     """A request to move ``steps[index]`` (0-based) of the plan to ``foothold``."""
 
+    def __deepcopy__(self, memo):
+        return self  # immutable: Drake's copies of abstract values may share it
+
+
     index: int
     foothold: Foothold
 

@@ -29,6 +29,10 @@ class WalkingState:
     """``step``: ``k`` in ``SS_k`` / ``DS_k`` and in the initial transfer that prepares
     ``SS_k``; the number of completed steps in a stance."""
 
+    def __deepcopy__(self, memo):
+        return self  # immutable: Drake's copies of abstract values may share it
+
+
     phase: Phase
     step: int
     phase_start: float
@@ -59,6 +63,10 @@ class SupportState:
     adjusted step is followed at once).
     """
 
+    def __deepcopy__(self, memo):
+        return self  # immutable: Drake's copies of abstract values may share it
+
+
     phase: Phase
     step: int
     left: Foothold
@@ -69,6 +77,7 @@ class SupportState:
     swing_target: Foothold | None
     phase_start: float
     phase_duration: float
+    landed_side: Side | None = None  # in DS_k: the foot that has just landed on f_k
 
     def foot(self, side: Side) -> Foothold:
         return self.left if side is Side.LEFT else self.right
@@ -145,14 +154,16 @@ class WalkingStateMachine(LeafSystem):
         output.SetAtIndex(0, context.get_time() - self._state(context).phase_start)
 
     def _support(self, s: WalkingState, plan: FootstepPlan) -> SupportState:
-        swing_side = swing_target = None
+        swing_side = swing_target = landed = None
         left_contact = right_contact = True
         if s.phase is Phase.SINGLE_SUPPORT:
             swing_target = plan.steps[s.step - 1] if s.step <= plan.n_steps else s.window.feet[1]
             swing_side = swing_target.side
             left_contact, right_contact = swing_side is Side.RIGHT, swing_side is Side.LEFT
+        elif s.phase is Phase.DOUBLE_SUPPORT:
+            landed = s.window.feet[1].side
         return SupportState(s.phase, s.step, s.left, s.right, left_contact, right_contact, swing_side,
-                            swing_target, s.phase_start, s.duration)
+                            swing_target, s.phase_start, s.duration, landed)
 
     def _calc_support(self, context, output):
         output.set_value(self._support(self._state(context), self._plan_port.Eval(context)))

@@ -1,0 +1,202 @@
+"""The torque-controlled humanoid walking diagram (Sections IV-VII).
+
+Plant: discrete ``MultibodyPlant`` (1 ms, SAP, point contact) with the robot of a
+:class:`~dcm_drake.robot_config.RobotConfig` on the ground. Controller, at the
+control period: footstep source -> walking state machine -> DCM trajectory generator
+-> DCM controller -> force-mapping QP -> actuation; the swing-foot trajectory and the
+CoM/DCM estimate (from the plant's state output only) are systems of their own. The
+controller works on its own model of the robot (a second, continuous plant parsed from
+the same file).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.geometry import Meshcat
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant, MultibodyPlantConfig
+from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
+
+from dcm_drake.core.dcm import GRAVITY, dcm_time_constant
+from dcm_drake.core.dcm_trajectory import check_generator_for_plan
+from dcm_drake.core.footstep_plan import FootstepPlan
+from dcm_drake.core.force_mapping import QpWeights, TaskGains
+from dcm_drake.core.preview import DEFAULT_PREVIEW
+from dcm_drake.errors import InvalidInputError, require_positive
+from dcm_drake.robot_config import RobotConfig, load_robot_config
+from dcm_drake.robot_model import RobotModel, add_ground, add_robot, standing_configuration_ik
+from dcm_drake.systems.centroidal_state_estimator import CentroidalStateEstimator
+from dcm_drake.systems.contact_force_sensor import ContactForceSensor
+from dcm_drake.systems.dcm_controller import DcmController
+from dcm_drake.systems.dcm_trajectory_generator import DcmTrajectoryGenerator
+from dcm_drake.systems.footstep_source import FootstepSource
+from dcm_drake.systems.force_mapping_qp import ForceMappingQP
+from dcm_drake.systems.pushes import PushSource
+from dcm_drake.systems.swing_foot import SwingFootTrajectory
+from dcm_drake.systems.walking_state_machine import WalkingStateMachine
+
+
+@dataclass(frozen=True)
+class WalkSettings:
+    """Everything about the controller and the simulation that is not the plan or the robot."""
+
+    generator: str = "cds"
+    k_xi: float = 4.0
+    delta_z_vrp: float | None = None  # None: the CoM height of the initial standing pose
+    g: float = GRAVITY
+    n_preview: int | None = DEFAULT_PREVIEW
+    control_period: float = 1e-3
+    time_step: float = 1e-3
+    start_time: float = 0.5  # stand before the initial transfer starts
+    mu: float | None = None  # foot-ground friction (simulated and assumed); None: the robot config's
+    swing_clearance: float = 0.06
+    weights: QpWeights = field(default_factory=QpWeights)
+    gains: TaskGains = field(default_factory=TaskGains)
+    solver: str = "osqp"
+    log_period: float = 1e-3
+
+    def __post_init__(self):
+        require_positive("WalkSettings.k_xi", self.k_xi)
+        require_positive("WalkSettings.control_period", self.control_period)
+        require_positive("WalkSettings.time_step", self.time_step)
+        if self.delta_z_vrp is not None:
+            require_positive("WalkSettings.delta_z_vrp", self.delta_z_vrp)
+        if self.mu is not None and not 0.0 < self.mu <= 2.0:
+            raise InvalidInputError("WalkSettings.mu", "must lie in (0, 2]", self.mu)
+
+
+@dataclass
+class HumanoidWalk:
+    """A built walking diagram, its systems, logs and initial state."""
+
+    diagram: Diagram
+    plan: FootstepPlan
+    settings: WalkSettings
+    plant: MultibodyPlant
+    model: RobotModel
+    control_plant: MultibodyPlant
+    control_model: RobotModel
+    q0: np.ndarray
+    delta_z_vrp: float
+    mass: float
+    systems: dict = field(default_factory=dict)
+    logs: dict[str, VectorLogSink] = field(default_factory=dict)
+    meshcat: Meshcat | None = None
+
+    def log(self, root_context, name: str):
+        """``(times, data (m, n))`` of log ``name``."""
+        entries = self.logs[name].FindLog(root_context)
+        return entries.sample_times(), entries.data().T
+
+    def set_initial_state(self, root_context) -> None:
+        plant_context = self.plant.GetMyMutableContextFromRoot(root_context)
+        self.plant.SetPositions(plant_context, self.model.instance, self.q0)
+        self.plant.SetVelocities(plant_context, self.model.instance, np.zeros(self.model.nv))
+
+
+def initial_standing_configuration(plant, model, plan: FootstepPlan) -> np.ndarray:
+    """Both soles flat on the plan's initial footholds, CoM above their midpoint."""
+    poses = [RigidTransform(RotationMatrix.MakeZRotation(f.yaw), f.position)
+             for f in (plan.initial_left, plan.initial_right)]
+    return standing_configuration_ik(plant, model, *poses)
+
+
+def build_humanoid_walk(plan: FootstepPlan, robot: RobotConfig | None = None,
+                        settings: WalkSettings = WalkSettings(), *, meshcat: Meshcat | None = None,
+                        terrain=None, pushes=()) -> HumanoidWalk:
+    """The walking diagram for ``plan``. ``terrain(plant, scene_graph)``, if given, adds
+    collision and visual geometry of the ground instead of the flat ground box;
+    ``pushes`` (:class:`~dcm_drake.systems.pushes.Push`) act on the torso."""
+    robot = load_robot_config() if robot is None else robot
+    s = settings
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlant(
+        MultibodyPlantConfig(time_step=s.time_step, discrete_contact_approximation="sap",
+                             contact_model="point"), builder)
+    instance = add_robot(plant, robot)
+    if terrain is None:
+        add_ground(plant, scene_graph, robot, instance, mu=s.mu)
+    else:
+        terrain(plant, scene_graph)
+    plant.Finalize()
+    model = RobotModel.build(plant, robot, instance)
+    control_plant = MultibodyPlant(0.0)
+    control_instance = add_robot(control_plant, robot)
+    control_plant.Finalize()
+    control_model = RobotModel.build(control_plant, robot, control_instance)
+
+    q0 = initial_standing_configuration(control_plant, control_model, plan)
+    context = control_plant.CreateDefaultContext()
+    control_plant.SetPositions(context, q0)
+    mass = control_plant.CalcTotalMass(context)
+    com0 = control_plant.CalcCenterOfMassPositionInWorld(context)
+    mid = 0.5 * (plan.initial_left.position + plan.initial_right.position)
+    dz = float(com0[2] - mid[2]) if s.delta_z_vrp is None else s.delta_z_vrp
+    b = dcm_time_constant(dz, s.g)
+
+    source = builder.AddNamedSystem("footstep_source", FootstepSource(plan, s.control_period))
+    sm = builder.AddNamedSystem("walking_state_machine",
+                                WalkingStateMachine(plan, s.control_period, s.n_preview, s.start_time))
+    gen = builder.AddNamedSystem("dcm_trajectory_generator", DcmTrajectoryGenerator(s.generator, dz, s.g))
+    check_generator_for_plan(gen.generator, plan)
+    estimator = builder.AddNamedSystem("centroidal_state_estimator",
+                                       CentroidalStateEstimator(control_plant, control_instance, b))
+    controller = builder.AddNamedSystem("dcm_controller", DcmController(s.k_xi, dz, mass, s.g))
+    swing = builder.AddNamedSystem("swing_foot_trajectory", SwingFootTrajectory(s.swing_clearance))
+    qp = builder.AddNamedSystem("force_mapping_qp", ForceMappingQP(
+        control_plant, control_model, plan.foot, period=s.control_period, weights=s.weights, gains=s.gains,
+        mu=s.mu, solver=s.solver))
+    sensor = builder.AddNamedSystem("contact_force_sensor", ContactForceSensor(plant, model))
+
+    state = plant.get_state_output_port(instance)
+    builder.Connect(source.GetOutputPort("footstep_plan"), sm.GetInputPort("footstep_plan"))
+    for name in ("phase", "time_in_phase", "support", "previewed_steps"):
+        builder.Connect(sm.GetOutputPort(name), gen.GetInputPort(name))
+    builder.Connect(state, estimator.GetInputPort("plant_state"))
+    builder.Connect(estimator.GetOutputPort("com_position"), controller.GetInputPort("com_position"))
+    builder.Connect(estimator.GetOutputPort("com_velocity"), controller.GetInputPort("com_velocity"))
+    builder.Connect(gen.GetOutputPort("dcm_desired"), controller.GetInputPort("dcm_desired"))
+    builder.Connect(gen.GetOutputPort("dcm_velocity_desired"), controller.GetInputPort("dcm_velocity_desired"))
+    builder.Connect(sm.GetOutputPort("support"), swing.GetInputPort("support"))
+    builder.Connect(state, qp.GetInputPort("plant_state"))
+    builder.Connect(controller.GetOutputPort("force_external_desired"), qp.GetInputPort("force_external_desired"))
+    builder.Connect(gen.GetOutputPort("ecmp_desired"), qp.GetInputPort("ecmp_desired"))
+    builder.Connect(estimator.GetOutputPort("com_position"), qp.GetInputPort("com_position"))
+    builder.Connect(sm.GetOutputPort("support"), qp.GetInputPort("support"))
+    builder.Connect(swing.GetOutputPort("swing_reference"), qp.GetInputPort("swing_reference"))
+    builder.Connect(qp.GetOutputPort("actuation"), plant.get_actuation_input_port(instance))
+    builder.Connect(plant.get_contact_results_output_port(), sensor.GetInputPort("contact_results"))
+    if pushes:
+        push = builder.AddNamedSystem("pushes", PushSource(model.torso_body, pushes))
+        builder.Connect(push.get_output_port(), plant.get_applied_spatial_force_input_port())
+
+    logs = {}
+    for name, port in (("dcm_desired", gen.GetOutputPort("dcm_desired")),
+                       ("vrp_desired", gen.GetOutputPort("vrp_desired")),
+                       ("ecmp_desired", gen.GetOutputPort("ecmp_desired")),
+                       ("dcm", estimator.GetOutputPort("dcm")),
+                       ("com", estimator.GetOutputPort("com_position")),
+                       ("vrp_command", controller.GetOutputPort("vrp_command")),
+                       ("ecmp_command", controller.GetOutputPort("ecmp_command")),
+                       ("force_external_desired", controller.GetOutputPort("force_external_desired")),
+                       ("phase", sm.GetOutputPort("phase")),
+                       ("step_index", sm.GetOutputPort("step_index")),
+                       ("qp_status", qp.GetOutputPort("qp_status")),
+                       ("contact_forces_planned", qp.GetOutputPort("contact_forces_planned")),
+                       ("foot_forces", sensor.GetOutputPort("foot_forces")),
+                       ("non_foot_contacts", sensor.GetOutputPort("non_foot_contacts")),
+                       ("state", state)):
+        logs[name] = LogVectorOutput(port, builder, s.log_period)
+        logs[name].set_name(f"log_{name}")
+    if meshcat is not None:
+        from pydrake.visualization import AddDefaultVisualization
+        AddDefaultVisualization(builder, meshcat)
+    diagram = builder.Build()
+    diagram.set_name("humanoid_walk")
+    systems = dict(source=source, state_machine=sm, generator=gen, estimator=estimator, controller=controller,
+                   swing=swing, qp=qp, sensor=sensor, scene_graph=scene_graph)
+    return HumanoidWalk(diagram, plan, s, plant, model, control_plant, control_model, q0, dz, mass, systems, logs,
+                        meshcat)

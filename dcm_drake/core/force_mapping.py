@@ -1,0 +1,305 @@
+"""The force-mapping QP of Section VII, eq. (53), as numbers: pure numpy.
+
+Decision variables ``x = [v_dot (nv), tau (nu), rho (n_rho)]``: generalized
+accelerations, joint torques and contact force magnitudes on friction-pyramid edges
+at the sole points (``W_c = Q rho``).
+
+Constraints::
+
+    M v_dot + C v - tau_g = B tau + sum_feet J_f^T Q_f rho_f     (equations of motion)
+    J_f v_dot + Jdot_f v = -K_c V_f        for every foot in contact (6-D, eq. 53)
+    0 <= rho <= rho_max (0 for feet not in contact),  |tau| <= tau_max
+
+Costs (weighted least squares, the weights in :class:`QpWeights`)::
+
+    ||A W_c - F_ext,d||^2           eq. (54): sum of the contact forces vs (34)
+    ||L_dot - L_dot_d||^2           centroidal angular momentum damping, L_dot_d = -K_L L
+    ||(1 - s) f_z,A - s f_z,B||^2   load share between two supporting feet (see
+                                    :func:`dcm_drake.core.contact_wrenches.load_share`)
+    ||J_sw v_dot + Jdot_sw v - a_sw,d||^2          swing-foot spatial acceleration
+    ||J_w v_dot + Jdot_w v - alpha_d||^2           pelvis and torso orientation
+    ||v_dot_j - (Kp (q_nom - q) - Kd q_dot)||^2    posture
+    small ||v_dot||^2, ||tau||^2, ||rho||^2 regularization
+
+The rate of centroidal angular momentum is written through the contact forces
+(``sum (p_k - x_com) x f_k``; gravity has no moment about the CoM), the external
+force through ``rho`` only, so the CoM-level tasks cost nothing in ``v_dot`` and the
+Hessian is block diagonal.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields
+
+import numpy as np
+
+from dcm_drake.core.contact_wrenches import skew
+from dcm_drake.errors import InvalidInputError, require_finite
+
+
+@dataclass(frozen=True)
+class QpWeights:
+    """Task weights of the force-mapping QP (costs are ``w ||residual||^2``)."""
+
+    force_external: float = 1e-2  # [1/N^2]
+    angular_momentum_rate: float = 1e-2  # [1/(N m)^2]
+    load_share: float = 1e-3  # [1/N^2]
+    swing_linear: float = 30.0  # [s^4/m^2]
+    swing_angular: float = 10.0
+    pelvis_orientation: float = 10.0
+    torso_orientation: float = 5.0
+    posture: float = 0.5
+    posture_legs: float = 0.02
+    vdot: float = 1e-4
+    tau: float = 1e-6
+    rho: float = 1e-6
+
+    def __post_init__(self):
+        for f in fields(self):
+            v = getattr(self, f.name)
+            require_finite(f"QpWeights.{f.name}", v)
+            if v < 0:
+                raise InvalidInputError(f"QpWeights.{f.name}", "must be >= 0", v)
+
+
+@dataclass(frozen=True)
+class TaskGains:
+    """PD gains of the motion tasks (accelerations commanded to the QP)."""
+
+    swing_kp: float = 900.0
+    swing_kd: float = 60.0
+    swing_rot_kp: float = 600.0
+    swing_rot_kd: float = 50.0
+    pelvis_kp: float = 300.0
+    pelvis_kd: float = 35.0
+    torso_kp: float = 200.0
+    torso_kd: float = 30.0
+    posture_kp: float = 60.0
+    posture_kd: float = 15.0
+    angular_momentum_kd: float = 2.0  # L_dot_d = -K_L L  [1/s]
+    contact_kd: float = 20.0  # stance sole: J v_dot + Jdot v = -K_c V  [1/s]
+
+    def __post_init__(self):
+        for f in fields(self):
+            v = getattr(self, f.name)
+            require_finite(f"TaskGains.{f.name}", v)
+            if v < 0:
+                raise InvalidInputError(f"TaskGains.{f.name}", "must be >= 0", v)
+
+
+@dataclass
+class FootState:
+    """One foot at the current tick (world frame). ``J``: 6 x nv spatial velocity Jacobian
+    of the sole frame origin (angular rows first); ``Jdot_v`` its bias acceleration;
+    ``wrench_basis``: the constant ``Q`` of the foot in its sole frame
+    (:func:`~dcm_drake.core.contact_wrenches.sole_wrench_basis`)."""
+
+    in_contact: bool
+    rotation: np.ndarray  # R_WS
+    position: np.ndarray  # p_WS
+    J: np.ndarray
+    Jdot_v: np.ndarray
+    velocity: np.ndarray  # V_WS = J v
+    wrench_basis: np.ndarray  # (6, n_rho_foot), sole frame
+
+
+@dataclass
+class OrientationTask:
+    """Angular acceleration task of one body: ``J`` 3 x nv, ``Jdot_v`` (3)."""
+
+    rotation: np.ndarray
+    angular_velocity: np.ndarray
+    J: np.ndarray
+    Jdot_v: np.ndarray
+    rotation_desired: np.ndarray
+
+
+@dataclass
+class SwingTask:
+    """Desired sole motion of the swing foot (index into the feet)."""
+
+    foot: int
+    position: np.ndarray
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    rotation: np.ndarray  # desired R_WS
+    angular_velocity: np.ndarray
+    angular_acceleration: np.ndarray
+
+
+@dataclass
+class QpInput:
+    """Everything the QP needs at one tick, gathered from the plant by the Drake system."""
+
+    M: np.ndarray
+    bias: np.ndarray  # C(q, v) v - tau_g  (nv)
+    q_posture: np.ndarray
+    v_posture: np.ndarray
+    feet: list[FootState]
+    com: np.ndarray
+    angular_momentum: np.ndarray
+    force_external_desired: np.ndarray
+    load_share: tuple[float, float] | None  # vertical load fractions of the feet, if both support
+    swing: SwingTask | None
+    orientation_tasks: list[tuple[OrientationTask, float, float, float]]  # task, weight, kp, kd
+
+
+def rotation_error(R_desired: np.ndarray, R: np.ndarray) -> np.ndarray:
+    """Rotation vector (axis * angle, world frame) of ``R_desired R^T``."""
+    E = R_desired @ R.T
+    c = max(-1.0, min(1.0, 0.5 * (np.trace(E) - 1.0)))
+    angle = math.acos(c)
+    w = np.array([E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1]])
+    s = math.sin(angle)
+    if s < 1e-9:
+        return 0.5 * w  # small angle (angle ~ pi does not occur for these tasks)
+    return w * (angle / (2.0 * s))
+
+
+def yaw_rotation(yaw: float) -> np.ndarray:
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+@dataclass(frozen=True)
+class QpLayout:
+    """Sizes and slices of the decision vector for one contact set: only the feet in
+    contact (``contact_feet``, indices into the feet) carry force variables."""
+
+    nv: int
+    nu: int
+    rho_per_foot: tuple[int, ...]  # force variables of every foot, in contact or not
+    contact_feet: tuple[int, ...]
+
+    @property
+    def n_rho(self) -> int:
+        return sum(self.rho_per_foot[i] for i in self.contact_feet)
+
+    @property
+    def n(self) -> int:
+        return self.nv + self.nu + self.n_rho
+
+    @property
+    def vdot(self) -> slice:
+        return slice(0, self.nv)
+
+    @property
+    def tau(self) -> slice:
+        return slice(self.nv, self.nv + self.nu)
+
+    def rho(self, foot: int | None = None) -> slice:
+        """The force variables of ``foot`` (which must be in contact), or all of them."""
+        start = self.nv + self.nu
+        if foot is None:
+            return slice(start, self.n)
+        for i in self.contact_feet:
+            if i == foot:
+                return slice(start, start + self.rho_per_foot[i])
+            start += self.rho_per_foot[i]
+        raise ValueError(f"foot {foot} is not in contact in this layout")
+
+
+@dataclass
+class QpMatrices:
+    """``A_eom x = b_eom``, ``A_contact x = b_contact`` (6 rows per foot in contact),
+    ``lb <= x[nv:] <= ub`` (torques and forces; accelerations are free), cost
+    ``0.5 x^T H x + g^T x`` (as Drake's QuadraticCost)."""
+
+    A_eom: np.ndarray
+    b_eom: np.ndarray
+    A_contact: np.ndarray
+    b_contact: np.ndarray
+    lb: np.ndarray
+    ub: np.ndarray
+    H: np.ndarray
+    g: np.ndarray
+    Q_feet: dict[int, np.ndarray] = field(default_factory=dict)  # force rows (3 x n_rho_f) per foot in contact
+
+
+@dataclass(frozen=True)
+class QpLimits:
+    B: np.ndarray  # (nv, nu)
+    torque_limits: np.ndarray  # (nu,)
+    rho_max: float
+    mu: float
+    posture_v_indices: np.ndarray
+    posture_q_nominal: np.ndarray
+    posture_is_leg: np.ndarray  # bool per posture joint
+
+
+def assemble(data: QpInput, layout: QpLayout, limits: QpLimits, weights: QpWeights,
+             gains: TaskGains) -> QpMatrices:
+    """The QP of eq. (53) for one tick (``layout`` matches the feet in contact)."""
+    nv, nu, n = layout.nv, layout.nu, layout.n
+    A_eom = np.zeros((nv, n))
+    A_eom[:, layout.vdot] = data.M
+    A_eom[:, layout.tau] = -limits.B
+    b_eom = -data.bias
+    n_contact = len(layout.contact_feet)
+    A_contact = np.zeros((6 * n_contact, n))
+    b_contact = np.zeros(6 * n_contact)
+    lb = np.concatenate([-limits.torque_limits, np.zeros(layout.n_rho)])
+    ub = np.concatenate([limits.torque_limits, np.full(layout.n_rho, limits.rho_max)])
+    H = np.zeros((n, n))
+    g = np.zeros(n)
+    force_rows, moment_rows, normal_rows = {}, [], []
+    for row, i in enumerate(layout.contact_feet):
+        foot = data.feet[i]
+        sl = layout.rho(i)
+        R = foot.rotation
+        torque_W = R @ foot.wrench_basis[:3]  # about the sole origin
+        force_W = R @ foot.wrench_basis[3:]
+        A_eom[:, sl] = -(foot.J[:3].T @ torque_W + foot.J[3:].T @ force_W)
+        force_rows[i] = force_W
+        moment_rows.append(torque_W + skew(foot.position - data.com) @ force_W)  # about the CoM
+        normal_rows.append(foot.wrench_basis[5])  # sole-normal component
+        rows = slice(6 * row, 6 * row + 6)
+        A_contact[rows, layout.vdot] = foot.J
+        b_contact[rows] = -foot.Jdot_v - gains.contact_kd * foot.velocity
+    rho = layout.rho()
+    if n_contact:
+        # Eq. (54): the sum of the contact forces against F_ext,d (34).
+        _add_ls(H, g, rho, np.hstack(list(force_rows.values())), data.force_external_desired,
+                weights.force_external)
+        # Centroidal angular momentum damping through the contact moments about the CoM.
+        _add_ls(H, g, rho, np.hstack(moment_rows), -gains.angular_momentum_kd * data.angular_momentum,
+                weights.angular_momentum_rate)
+    # Load share between two supporting feet.
+    if data.load_share is not None and n_contact == 2:
+        s = [data.load_share[i] for i in layout.contact_feet]
+        row = np.hstack([s[1] * normal_rows[0], -s[0] * normal_rows[1]])[None, :]
+        _add_ls(H, g, rho, row, np.zeros(1), weights.load_share)
+    # Swing foot.
+    vd = layout.vdot
+    if data.swing is not None:
+        sw = data.swing
+        foot = data.feet[sw.foot]
+        alpha = (sw.angular_acceleration + gains.swing_rot_kp * rotation_error(sw.rotation, foot.rotation)
+                 + gains.swing_rot_kd * (sw.angular_velocity - foot.velocity[:3]))
+        acc = (sw.acceleration + gains.swing_kp * (sw.position - foot.position)
+               + gains.swing_kd * (sw.velocity - foot.velocity[3:]))
+        _add_ls(H, g, vd, foot.J[:3], alpha - foot.Jdot_v[:3], weights.swing_angular)
+        _add_ls(H, g, vd, foot.J[3:], acc - foot.Jdot_v[3:], weights.swing_linear)
+    # Pelvis / torso orientation.
+    for task, w, kp, kd in data.orientation_tasks:
+        alpha = kp * rotation_error(task.rotation_desired, task.rotation) - kd * task.angular_velocity
+        _add_ls(H, g, vd, task.J, alpha - task.Jdot_v, w)
+    # Posture.
+    idx = limits.posture_v_indices
+    target = gains.posture_kp * (limits.posture_q_nominal - data.q_posture) - gains.posture_kd * data.v_posture
+    w_post = np.where(limits.posture_is_leg, weights.posture_legs, weights.posture)
+    H[idx, idx] += 2.0 * w_post
+    g[idx] -= 2.0 * w_post * target
+    # Regularization.
+    diag = np.concatenate([np.full(nv, weights.vdot), np.full(nu, weights.tau), np.full(layout.n_rho, weights.rho)])
+    H[np.arange(n), np.arange(n)] += 2.0 * diag
+    return QpMatrices(A_eom, b_eom, A_contact, b_contact, lb, ub, H, g, force_rows)
+
+
+def _add_ls(H: np.ndarray, g: np.ndarray, cols: slice, A: np.ndarray, b: np.ndarray, w: float) -> None:
+    """Add ``w ||A x[cols] - b||^2`` to ``0.5 x^T H x + g^T x``."""
+    if w == 0.0:
+        return
+    H[cols, cols] += 2.0 * w * (A.T @ A)
+    g[cols] -= 2.0 * w * (A.T @ b)

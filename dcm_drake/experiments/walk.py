@@ -1,0 +1,286 @@
+"""Humanoid walks: run a plan on the torque-controlled robot, summarise and plot it.
+
+:func:`run_walk` is the one entry point (the demo scripts, the CLI, the tests and
+the sweeps call it). It validates everything before the simulation starts, stops a
+run early when the robot falls (a Drake ``Simulator`` monitor), and returns a
+:class:`WalkResult` whose ``summary`` has the keys of ``walk_summary.json``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import EventStatus
+
+from dcm_drake.builders.humanoid_walk import HumanoidWalk, WalkSettings, build_humanoid_walk
+from dcm_drake.core.footstep_plan import FootstepPlan
+from dcm_drake.core.walking_phases import Phase
+from dcm_drake.errors import InvalidInputError, require_positive
+from dcm_drake.robot_config import RobotConfig
+
+SUMMARY_KEYS = ("fell", "steps_completed", "dcm_error_rms", "dcm_error_max", "foothold_error_max",
+                "final_position_error", "qp_failures", "qp_solve_ms_median", "qp_solve_ms_p99",
+                "real_time_factor", "max_foot_force_jump_N")
+"""The keys of ``walk_summary.json`` (an interface: keep them stable)."""
+
+
+@dataclass
+class WalkResult:
+    summary: dict
+    logs: dict[str, tuple[np.ndarray, np.ndarray]]
+    walk: HumanoidWalk
+    fall_time: float | None = None
+    fall_cause: str | None = None
+    extra: dict = field(default_factory=dict)
+
+
+def plan_duration(plan: FootstepPlan, settings: WalkSettings) -> float:
+    """Time from t = 0 until the last double support ends."""
+    return (settings.start_time + plan.t_initial_transfer + sum(plan.step_durations))
+
+
+class FallMonitor:
+    """A ``Simulator`` monitor: ends the run when the pelvis drops below half its standing
+    height, a body other than the feet touches the ground, or the state is not finite."""
+
+    def __init__(self, walk: HumanoidWalk):
+        self.walk = walk
+        plant, model = walk.plant, walk.model
+        ctx = plant.CreateDefaultContext()
+        plant.SetPositions(ctx, model.instance, walk.q0)
+        mid = 0.5 * (walk.plan.initial_left.position + walk.plan.initial_right.position)
+        self.pelvis_height = float(model.pelvis_body.EvalPoseInWorld(ctx).translation()[2] - mid[2])
+        self.time = None
+        self.cause = None
+
+    def ground_height(self, xy) -> float:
+        feet = [self.walk.plan.initial_left, self.walk.plan.initial_right, *self.walk.plan.steps]
+        d = [np.linalg.norm(f.position[:2] - xy) for f in feet]
+        return float(feet[int(np.argmin(d))].position[2])
+
+    def __call__(self, root_context):
+        walk = self.walk
+        plant_context = walk.plant.GetMyContextFromRoot(root_context)
+        x = walk.plant.GetPositionsAndVelocities(plant_context, walk.model.instance)
+        if not np.all(np.isfinite(x)):
+            self.time, self.cause = root_context.get_time(), "non-finite plant state"
+            return EventStatus.ReachedTermination(None, f"NaN in the plant state at t = {self.time:.3f} s")
+        pelvis = walk.model.pelvis_body.EvalPoseInWorld(plant_context).translation()
+        if pelvis[2] - self.ground_height(pelvis[:2]) < 0.5 * self.pelvis_height:
+            self.time, self.cause = root_context.get_time(), "pelvis below half its standing height"
+            return EventStatus.ReachedTermination(None, self.cause)
+        sensor = walk.systems["sensor"]
+        touching = sensor.GetOutputPort("non_foot_contacts").Eval(sensor.GetMyContextFromRoot(root_context))[0]
+        if touching > 0:
+            results = walk.plant.get_contact_results_output_port().Eval(plant_context)
+            from dcm_drake.robot_model import non_foot_contacts
+            names = non_foot_contacts(walk.plant, walk.model, results)
+            self.time = root_context.get_time()
+            self.cause = "contact of " + ", ".join(names) if names else "a body other than the feet touched"
+            return EventStatus.ReachedTermination(None, self.cause)
+        return EventStatus.DidNothing()
+
+
+def run_walk(plan: FootstepPlan, settings: WalkSettings = WalkSettings(), *, robot: RobotConfig | None = None,
+             duration: float | None = None, settle: float = 1.0, meshcat=None, record: str | Path | None = None,
+             progress: bool | None = None, terrain=None, pushes=(), before_simulation=None) -> WalkResult:
+    """Walk ``plan``; simulate until ``duration`` (default: the plan plus ``settle`` s).
+
+    ``record``: write a self-contained Meshcat HTML recording there (needs ``meshcat``
+    or creates one). ``progress``: print simulated time and real-time factor (default:
+    when stdout is a terminal). ``pushes``: :class:`dcm_drake.systems.pushes.Push` s.
+    """
+    t_end = plan_duration(plan, settings) + settle if duration is None else float(duration)
+    require_positive("duration", t_end)
+    if record is not None and meshcat is None:
+        from pydrake.geometry import Meshcat
+        meshcat = Meshcat()
+    walk = build_humanoid_walk(plan, robot, settings, meshcat=meshcat, terrain=terrain, pushes=pushes)
+    simulator = Simulator(walk.diagram)
+    root = simulator.get_mutable_context()
+    walk.set_initial_state(root)
+    monitor = FallMonitor(walk)
+    simulator.set_monitor(monitor)
+    if before_simulation is not None:
+        before_simulation(walk, simulator)
+    if record is not None:
+        meshcat.StartRecording(set_visualizations_while_recording=False)
+    show = sys.stdout.isatty() if progress is None else progress
+    simulator.Initialize()
+    wall0 = time.perf_counter()
+    chunk = 0.25
+    t = 0.0
+    while t < t_end - 1e-12:
+        t = min(t_end, t + chunk)
+        status = simulator.AdvanceTo(t)
+        if show:
+            wall = time.perf_counter() - wall0
+            print(f"\r  t = {root.get_time():6.2f} / {t_end:.2f} s   real-time factor {root.get_time() / wall:5.2f}",
+                  end="", flush=True)
+        if status.reason() == status.ReturnReason.kReachedTerminationCondition:
+            break
+    wall = time.perf_counter() - wall0
+    if show:
+        print()
+    if record is not None:
+        meshcat.StopRecording()
+        meshcat.PublishRecording()
+        Path(record).parent.mkdir(parents=True, exist_ok=True)
+        Path(record).write_text(meshcat.StaticHtml())
+    logs = {name: walk.log(root, name) for name in walk.logs}
+    summary = summarize(walk, logs, wall_time=wall, fall_time=monitor.time)
+    return WalkResult(summary, logs, walk, monitor.time, monitor.cause)
+
+
+# ---- the summary ---------------------------------------------------------------------------
+def touchdowns(logs) -> list[tuple[int, int]]:
+    """``(step, log index)`` of every touchdown: the first logged tick after ``SS_k`` ends."""
+    _, phase = logs["phase"]
+    _, step = logs["step_index"]
+    phase, step = phase[:, 0].astype(int), step[:, 0].astype(int)
+    ss = phase == Phase.SINGLE_SUPPORT
+    ends = np.flatnonzero(ss[:-1] & (~ss[1:] | (step[1:] != step[:-1]))) + 1
+    return [(int(step[i - 1]), int(i)) for i in ends]
+
+
+def sole_positions(walk: HumanoidWalk, q: np.ndarray) -> np.ndarray:
+    """World positions of the left and right sole frames, ``(2, 3)``."""
+    plant, ctx = walk.control_plant, walk.control_plant.CreateDefaultContext()
+    plant.SetPositions(ctx, q)
+    return np.array([f.sole_frame.CalcPoseInWorld(ctx).translation() for f in walk.control_model.feet])
+
+
+def summarize(walk: HumanoidWalk, logs, *, wall_time: float, fall_time: float | None) -> dict:
+    plan = walk.plan
+    t, dcm = logs["dcm"]
+    _, dcm_d = logs["dcm_desired"]
+    _, x = logs["state"]
+    _, status = logs["qp_status"]
+    _, forces = logs["foot_forces"]
+    nq = walk.control_model.nq
+    walking = t >= walk.settings.start_time
+    err = np.linalg.norm(dcm - dcm_d, axis=1)[walking] if np.any(walking) else np.zeros(1)
+    # Footholds: the sole at touchdown vs the plan.
+    errors, steps_done = [], 0
+    for k, i in touchdowns(logs):
+        if fall_time is not None and t[i] > fall_time:
+            break
+        target = plan.steps[k - 1]
+        side = 0 if target.side.value == "left" else 1
+        errors.append(float(np.linalg.norm(sole_positions(walk, x[i, :nq])[side] - target.position)))
+        steps_done = k
+    # Final pelvis vs where it should stand over the last two feet (its initial offset
+    # from the feet midpoint, turned with the feet).
+    final_error = math.nan
+    if fall_time is None and len(t):
+        q_end = x[-1, :nq]
+        ctx = walk.control_plant.CreateDefaultContext()
+        walk.control_plant.SetPositions(ctx, walk.q0)
+        p0 = walk.control_model.pelvis_body.EvalPoseInWorld(ctx).translation()
+        mid0 = 0.5 * (plan.initial_left.position + plan.initial_right.position)
+        yaw0 = 0.5 * (plan.initial_left.yaw + plan.initial_right.yaw)
+        last = plan.steps[-1]
+        other = plan.steps[-2] if plan.n_steps > 1 else plan.first_stance_foot
+        mid1 = 0.5 * (last.position + other.position)
+        dyaw = 0.5 * (last.yaw + other.yaw) - yaw0
+        c, s = math.cos(dyaw), math.sin(dyaw)
+        off = p0[:2] - mid0[:2]
+        expected = mid1[:2] + np.array([c * off[0] - s * off[1], s * off[0] + c * off[1]])
+        walk.control_plant.SetPositions(ctx, q_end)
+        final_error = float(np.linalg.norm(walk.control_model.pelvis_body.EvalPoseInWorld(ctx).translation()[:2]
+                                           - expected))
+    # Tick-to-tick change of each foot's vertical force while walking (the first logged
+    # sample precedes the first contact computation).
+    fz = np.column_stack([forces[:, 2], forces[:, 5]])[walking]
+    jump = float(np.abs(np.diff(fz, axis=0)).max()) if len(fz) > 1 else 0.0
+    solve = status[:, 1][status[:, 1] > 0] if len(status) else np.zeros(1)
+    sim_time = float(t[-1]) if len(t) else 0.0
+    return {
+        "fell": fall_time is not None,
+        "steps_completed": int(steps_done),
+        "dcm_error_rms": float(np.sqrt(np.mean(err ** 2))),
+        "dcm_error_max": float(err.max()),
+        "foothold_error_max": float(max(errors)) if errors else math.nan,
+        "final_position_error": final_error,
+        "qp_failures": int(status[-1, 0]) if len(status) else 0,
+        "qp_solve_ms_median": float(np.median(solve)),
+        "qp_solve_ms_p99": float(np.percentile(solve, 99)),
+        "real_time_factor": sim_time / wall_time if wall_time > 0 else math.nan,
+        "max_foot_force_jump_N": jump,
+    }
+
+
+def write_summary(summary: dict, path: Path) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps({k: summary[k] for k in SUMMARY_KEYS} | {
+        k: v for k, v in summary.items() if k not in SUMMARY_KEYS}, indent=2))
+
+
+# ---- plots ---------------------------------------------------------------------------------
+def plot_tracking(result: WalkResult, path: Path, title: str = "") -> None:
+    """Desired vs actual DCM (top) and eCMP (bottom) per axis, as Figs. 18 and 20."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    logs = result.logs
+    t, dcm = logs["dcm"]
+    _, dcm_d = logs["dcm_desired"]
+    _, ecmp_d = logs["ecmp_desired"]
+    _, ecmp = logs["ecmp_command"]
+    fig, axes = plt.subplots(2, 3, figsize=(13, 6.5), sharex=True)
+    for j, axis in enumerate("xyz"):
+        axes[0, j].plot(t, dcm_d[:, j], "k", lw=1.5, label="desired")
+        axes[0, j].plot(t, dcm[:, j], "b", lw=1.0, label="real")
+        axes[0, j].set_title(f"DCM {axis} [m]")
+        axes[1, j].plot(t, ecmp_d[:, j], "k", lw=1.5, label="desired (nominal)")
+        axes[1, j].plot(t, ecmp[:, j], "m", lw=1.0, label="commanded (32)")
+        axes[1, j].set_title(f"eCMP {axis} [m]")
+        axes[1, j].set_xlabel("t [s]")
+    for ax in axes.ravel():
+        ax.grid(True, alpha=0.3)
+    axes[0, 0].legend(loc="best")
+    axes[1, 0].legend(loc="best")
+    fig.suptitle(title or "Desired and real DCM and eCMP")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_foot_forces(result: WalkResult, path: Path, title: str = "") -> None:
+    """Vertical force of each foot over time (measured contact forces and the QP's plan)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    t, f = result.logs["foot_forces"]
+    _, fp = result.logs["contact_forces_planned"]
+    _, phase = result.logs["phase"]
+    fig, ax = plt.subplots(figsize=(11, 4))
+    ax.plot(t, f[:, 2], color="tab:blue", lw=1.0, label="left, measured")
+    ax.plot(t, f[:, 5], color="tab:red", lw=1.0, label="right, measured")
+    ax.plot(t, fp[:, 2], color="tab:blue", lw=1.0, ls="--", label="left, QP")
+    ax.plot(t, fp[:, 5], color="tab:red", lw=1.0, ls="--", label="right, QP")
+    ds = phase[:, 0] == Phase.DOUBLE_SUPPORT
+    ax.fill_between(t, 0, 1, where=ds, transform=ax.get_xaxis_transform(), color="0.85", label="double support")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("vertical foot force [N]")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="upper right", ncol=5, fontsize=8)
+    ax.set_title(title or "Vertical foot forces")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def check_plan_for_robot(plan: FootstepPlan) -> None:
+    if plan.t_ds <= 0.0:
+        raise InvalidInputError("FootstepPlan.t_ds", "must be > 0 s for the humanoid (both feet must support "
+                                "the robot between steps)", plan.t_ds)

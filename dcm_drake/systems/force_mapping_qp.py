@@ -1,0 +1,233 @@
+"""The force-mapping whole-body QP (Section VII, eq. 53) as a Drake system.
+
+The ``MathematicalProgram`` is built once; every control tick a periodic discrete
+update gathers the dynamics and kinematics from the controller's plant model, updates
+the constraint and cost coefficients (:mod:`dcm_drake.core.force_mapping` assembles
+the numbers) and solves it. The torques are discrete state, so the actuation output
+is zero-order held between ticks (no direct feedthrough). A tick whose solve fails
+does not stop the simulation: the previous torques are applied with joint damping,
+and the failure is counted in the ``qp_status`` output.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.multibody.tree import JacobianWrtVariable
+from pydrake.solvers import ClarabelSolver, MathematicalProgram, MathematicalProgramResult, OsqpSolver, SolverOptions
+from pydrake.systems.framework import EventStatus, LeafSystem
+
+from dcm_drake.core.contact_wrenches import load_share, sole_wrench_basis
+from dcm_drake.core.footstep_plan import FootGeometry, Side
+from dcm_drake.core.force_mapping import (FootState, OrientationTask, QpInput, QpLayout, QpLimits, QpWeights,
+                                          SwingTask, TaskGains, assemble, yaw_rotation)
+from dcm_drake.core.walking_phases import Phase
+from dcm_drake.errors import InvalidInputError, require_positive
+
+SOLVERS = {"osqp": OsqpSolver, "clarabel": ClarabelSolver}
+STATUS_SIZE = 3  # failures so far, last solve time [ms], last tick solved (1) or fell back (0)
+
+
+class ForceMappingQP(LeafSystem):
+    """Inputs: ``plant_state`` ``[q; v]``, ``force_external_desired`` (34),
+    ``ecmp_desired`` (the nominal eCMP, for the load share of a double support),
+    ``com_position``, ``support`` (:class:`SupportState`), ``swing_reference``
+    (:class:`SwingReference` or ``None``).
+    Outputs: ``actuation`` (nu, zero-order held), ``contact_forces_planned``
+    (left and right resultant force of the solution, 6), ``qp_status`` (3: failure
+    count, last solve time in ms, 1 if the last tick was solved).
+    """
+
+    def __init__(self, plant, model, foot: FootGeometry, *, period: float = 1e-3,
+                 weights: QpWeights = QpWeights(), gains: TaskGains = TaskGains(), mu: float | None = None,
+                 n_edges: int = 4, solver: str = "osqp", fallback_damping: float = 5.0):
+        super().__init__()
+        require_positive("ForceMappingQP.period", period)
+        if solver not in SOLVERS:
+            raise InvalidInputError("ForceMappingQP.solver", f"must be one of {sorted(SOLVERS)}", solver)
+        self._plant = plant
+        self._model = model
+        self._context = plant.CreateDefaultContext()
+        self._foot = foot
+        self.weights, self.gains = weights, gains
+        self.mu = model.mu if mu is None else float(mu)
+        if not 0.0 < self.mu <= 2.0:
+            raise InvalidInputError("ForceMappingQP.mu", "must lie in (0, 2]", self.mu)
+        self.fallback_damping = float(fallback_damping)
+        nv, nu = model.nv, model.nu
+        self._wrench_bases = [sole_wrench_basis(f.contact_points, self.mu, n_edges) for f in model.feet]
+        rho_per_foot = tuple(Q.shape[1] for Q in self._wrench_bases)
+        mass = plant.CalcTotalMass(self._context, [model.instance])
+        self.limits = QpLimits(
+            B=np.asarray(model.B), torque_limits=np.asarray(model.torque_limits, dtype=float),
+            rho_max=2.0 * mass * 9.81, mu=self.mu, posture_v_indices=np.asarray(model.posture_v_indices),
+            posture_q_nominal=np.asarray(model.nominal_posture, dtype=float),
+            posture_is_leg=np.isin(model.posture_v_indices,
+                                   np.concatenate([f.leg_v_indices for f in model.feet])))
+        self._posture_q = np.asarray(model.posture_q_indices)
+        self._posture_v = np.asarray(model.posture_v_indices)
+        self._actuated_v = np.asarray(model.actuated_v_indices)
+        # One program per contact set (both feet, left only, right only), each built
+        # once; every tick updates the coefficients of the one that matches the support.
+        self._programs = {contact: _Program(QpLayout(nv, nu, rho_per_foot, contact))
+                          for contact in ((0, 1), (0,), (1,))}
+        self._solver = SOLVERS[solver]()
+        self.solver_name = solver
+        self._options = SolverOptions()
+        if solver == "osqp":
+            for key, value in (("eps_abs", 1e-3), ("eps_rel", 1e-3), ("max_iter", 4000), ("polishing", 0),
+                               ("verbose", 0)):
+                self._options.SetOption(OsqpSolver.id(), key, value)
+        self._result = MathematicalProgramResult()
+        # Ports and state.
+        nx = plant.num_positions() + plant.num_velocities()
+        self._state = self.DeclareVectorInputPort("plant_state", nx)
+        self._f_ext = self.DeclareVectorInputPort("force_external_desired", 3)
+        self._ecmp = self.DeclareVectorInputPort("ecmp_desired", 3)
+        self._com = self.DeclareVectorInputPort("com_position", 3)
+        self._support = self.DeclareAbstractInputPort("support", AbstractValue.Make(None))
+        self._swing = self.DeclareAbstractInputPort("swing_reference", AbstractValue.Make(None))
+        self._nu = nu
+        self._xd = self.DeclareDiscreteState(nu + 6 + STATUS_SIZE)
+        self.DeclareStateOutputPort("controller_state", self._xd)
+        self.DeclareVectorOutputPort("actuation", nu, lambda c, y: y.SetFromVector(self._xd_value(c)[:nu]),
+                                     prerequisites_of_calc={self.xd_ticket()})
+        self.DeclareVectorOutputPort("contact_forces_planned", 6,
+                                     lambda c, y: y.SetFromVector(self._xd_value(c)[nu:nu + 6]),
+                                     prerequisites_of_calc={self.xd_ticket()})
+        self.DeclareVectorOutputPort("qp_status", STATUS_SIZE,
+                                     lambda c, y: y.SetFromVector(self._xd_value(c)[nu + 6:]),
+                                     prerequisites_of_calc={self.xd_ticket()})
+        self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
+        self.DeclareInitializationDiscreteUpdateEvent(self._update)
+
+    def _xd_value(self, context):
+        return context.get_discrete_state(self._xd).value()
+
+    # ---- one tick ------------------------------------------------------------------------
+    def gather(self, context) -> QpInput:
+        """The QP's data at this tick, from the controller's plant model."""
+        plant, model, ctx = self._plant, self._model, self._context
+        x = self._state.Eval(context)
+        plant.SetPositionsAndVelocities(ctx, x)
+        q, v = x[:plant.num_positions()], x[plant.num_positions():]
+        world = plant.world_frame()
+        kV = JacobianWrtVariable.kV
+        support = self._support.Eval(context)
+        in_contact = (support.left_in_contact, support.right_in_contact)
+        feet = []
+        for foot, contact in zip(model.feet, in_contact):
+            frame = foot.sole_frame
+            J = plant.CalcJacobianSpatialVelocity(ctx, kV, frame, np.zeros(3), world, world)
+            Jdv = plant.CalcBiasSpatialAcceleration(ctx, kV, frame, np.zeros(3), world, world).get_coeffs()
+            X = frame.CalcPoseInWorld(ctx)
+            feet.append(FootState(contact, X.rotation().matrix(), X.translation(), J, Jdv, J @ v,
+                                  self._wrench_bases[len(feet)]))
+        com = self._com.Eval(context)
+        L = plant.CalcSpatialMomentumInWorldAboutPoint(ctx, [model.instance], com).rotational()
+        yaw = 0.5 * (support.left.yaw + support.right.yaw)
+        if abs(support.left.yaw - support.right.yaw) > math.pi:
+            yaw += math.pi
+        R_d = yaw_rotation(yaw)
+        tasks = []
+        for body, w, kp, kd in ((model.pelvis_body, self.weights.pelvis_orientation, self.gains.pelvis_kp,
+                                 self.gains.pelvis_kd),
+                                (model.torso_body, self.weights.torso_orientation, self.gains.torso_kp,
+                                 self.gains.torso_kd)):
+            frame = body.body_frame()
+            J = plant.CalcJacobianSpatialVelocity(ctx, kV, frame, np.zeros(3), world, world)[:3]
+            Jdv = plant.CalcBiasSpatialAcceleration(ctx, kV, frame, np.zeros(3), world, world).rotational()
+            tasks.append((OrientationTask(body.EvalPoseInWorld(ctx).rotation().matrix(), J @ v, J, Jdv, R_d),
+                          w, kp, kd))
+        swing = None
+        ref = self._swing.Eval(context)
+        if ref is not None and support.phase is Phase.SINGLE_SUPPORT:
+            s = ref.sample
+            swing = SwingTask(0 if ref.side is Side.LEFT else 1, s.position, s.velocity, s.acceleration,
+                              yaw_rotation(s.yaw), np.array([0.0, 0.0, s.yaw_rate]),
+                              np.array([0.0, 0.0, s.yaw_acceleration]))
+        return QpInput(
+            M=plant.CalcMassMatrix(ctx),
+            bias=plant.CalcBiasTerm(ctx) - plant.CalcGravityGeneralizedForces(ctx),
+            q_posture=q[self._posture_q], v_posture=v[self._posture_v], feet=feet, com=com,
+            angular_momentum=L, force_external_desired=self._f_ext.Eval(context),
+            load_share=self._load_share(support, self._ecmp.Eval(context)), swing=swing,
+            orientation_tasks=tasks)
+
+    def _load_share(self, support, ecmp) -> tuple[float, float] | None:
+        """Vertical load fractions (left, right) in two-foot phases, from the nominal eCMP."""
+        if not (support.left_in_contact and support.right_in_contact):
+            return None
+        if support.phase is Phase.DOUBLE_SUPPORT and support.landed_side is not None:
+            front = support.foot(support.landed_side)
+            rear = support.foot(support.landed_side.other)
+            s_front = load_share(ecmp, rear.local_point((self._foot.toe_ecmp_offset, 0.0)),
+                                 front.local_point((self._foot.heel_ecmp_offset, 0.0)))
+            return (s_front, 1 - s_front) if support.landed_side is Side.LEFT else (1 - s_front, s_front)
+        s_right = load_share(ecmp, support.left.position, support.right.position)
+        return 1.0 - s_right, s_right
+
+    def _update(self, context, discrete_state):
+        previous = self._xd_value(context)
+        nu = self._nu
+        t0 = time.perf_counter()
+        ok = False
+        try:
+            data = self.gather(context)
+            contact = tuple(i for i, f in enumerate(data.feet) if f.in_contact)
+            program = self._programs.get(contact)
+            ok = program is not None
+            if ok:
+                qp = assemble(data, program.layout, self.limits, self.weights, self.gains)
+                sol = program.solve(qp, self._solver, self._options, self._result)
+                ok = sol is not None
+        except RuntimeError:
+            ok = False
+        elapsed_ms = 1e3 * (time.perf_counter() - t0)
+        out = previous.copy()
+        if ok:
+            out[:nu] = np.clip(sol[program.layout.tau], -self.limits.torque_limits, self.limits.torque_limits)
+            out[nu:nu + 6] = 0.0
+            for i, rows in qp.Q_feet.items():
+                out[nu + 3 * i: nu + 3 * i + 3] = rows @ sol[program.layout.rho(i)]
+        else:
+            # Safe fallback: hold the previous torques, damp the joints.
+            v = self._state.Eval(context)[self._plant.num_positions():]
+            out[:nu] = np.clip(previous[:nu] - self.fallback_damping * v[self._actuated_v],
+                               -self.limits.torque_limits, self.limits.torque_limits)
+            out[nu + 6] += 1.0
+        out[nu + 7] = elapsed_ms
+        out[nu + 8] = 1.0 if ok else 0.0
+        discrete_state.set_value(self._xd, out)
+        return EventStatus.Succeeded()
+
+
+class _Program:
+    """The ``MathematicalProgram`` of one contact set, built once (Section VII, eq. 53)."""
+
+    def __init__(self, layout: QpLayout):
+        self.layout = layout
+        n, nv = layout.n, layout.nv
+        self.prog = MathematicalProgram()
+        x = self.prog.NewContinuousVariables(n, "x")
+        self.eom = self.prog.AddLinearEqualityConstraint(np.zeros((nv, n)), np.zeros(nv), x)
+        m = 6 * len(layout.contact_feet)
+        self.contact = self.prog.AddLinearEqualityConstraint(np.zeros((m, n)), np.zeros(m), x) if m else None
+        # Accelerations are free: bounds only on the torques and the force magnitudes.
+        self.bounds = self.prog.AddBoundingBoxConstraint(np.zeros(n - nv), np.zeros(n - nv), x[nv:])
+        self.cost = self.prog.AddQuadraticCost(np.eye(n), np.zeros(n), x, is_convex=True)
+
+    def solve(self, qp, solver, options, result) -> np.ndarray | None:
+        self.eom.evaluator().UpdateCoefficients(qp.A_eom, qp.b_eom)
+        if self.contact is not None:
+            self.contact.evaluator().UpdateCoefficients(qp.A_contact, qp.b_contact)
+        self.bounds.evaluator().set_bounds(qp.lb, qp.ub)
+        self.cost.evaluator().UpdateCoefficients(qp.H, qp.g, 0.0, True)
+        solver.Solve(self.prog, None, options, result)
+        if not result.is_success():
+            return None
+        sol = result.get_x_val()
+        return sol if np.all(np.isfinite(sol)) else None

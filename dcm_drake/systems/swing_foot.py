@@ -1,0 +1,71 @@
+"""Swing-foot trajectories as a Drake system (liftoff to touchdown, flat foot)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import LeafSystem, ValueProducer
+
+from dcm_drake.core.footstep_plan import Side
+from dcm_drake.core.swing_trajectory import SwingSample, SwingTrajectory
+from dcm_drake.core.walking_phases import Phase
+from dcm_drake.errors import InvalidInputError, require_finite
+from dcm_drake.systems.walking_state_machine import SupportState
+
+
+@dataclass(frozen=True)
+class SwingReference:
+    """Desired sole motion of the swing foot ``side`` at the current time."""
+
+    def __deepcopy__(self, memo):
+        return self  # immutable: Drake's copies of abstract values may share it
+
+
+    side: Side
+    sample: SwingSample
+
+
+class SwingFootTrajectory(LeafSystem):
+    """Input ``support`` (abstract :class:`SupportState`). Output ``swing_reference``
+    (abstract :class:`SwingReference`, ``None`` unless in single support).
+
+    In ``SS_k`` the swing sole moves from where it stood to ``support.swing_target``
+    (the current plan's foothold, so an adjusted step is followed at once) over the
+    single-support duration: :class:`~dcm_drake.core.swing_trajectory.SwingTrajectory`
+    with apex ``clearance`` above the higher foothold, landing with zero velocity and
+    acceleration, the foot kept flat, yaw interpolated. The trajectory is rebuilt only
+    when ``support`` changes (a Drake cache entry).
+    """
+
+    def __init__(self, clearance: float = 0.08, horizontal_delay: float = 0.1):
+        super().__init__()
+        require_finite("SwingFootTrajectory.clearance", clearance)
+        if clearance < 0:
+            raise InvalidInputError("SwingFootTrajectory.clearance", "must be >= 0 m", clearance)
+        self.clearance = float(clearance)
+        self.horizontal_delay = float(horizontal_delay)
+        self._support = self.DeclareAbstractInputPort("support", AbstractValue.Make(None))
+        self._trajectory = self.DeclareCacheEntry(
+            "swing_trajectory", ValueProducer(allocate=lambda: AbstractValue.Make(None), calc=self._calc_trajectory),
+            prerequisites_of_calc={self.input_port_ticket(self._support.get_index())})
+        self.DeclareAbstractOutputPort("swing_reference", lambda: AbstractValue.Make(None), self._calc_reference)
+
+    def _calc_trajectory(self, context, value):
+        support: SupportState = self._support.Eval(context)
+        if support.phase is not Phase.SINGLE_SUPPORT:
+            value.set_value(None)
+            return
+        start = support.foot(support.swing_side)
+        target = support.swing_target
+        value.set_value((support.swing_side, SwingTrajectory(
+            start.position, target.position, start.yaw, target.yaw, support.phase_start, support.phase_duration,
+            self.clearance, self.horizontal_delay)))
+
+    def _calc_reference(self, context, output):
+        trajectory = self._trajectory.Eval(context)
+        if trajectory is None:
+            output.set_value(None)
+            return
+        side, swing = trajectory
+        output.set_value(SwingReference(side, swing.evaluate(context.get_time())))
