@@ -42,11 +42,11 @@ from dcm_drake.errors import InvalidInputError, require_finite
 class QpWeights:
     """Task weights of the force-mapping QP (costs are ``w ||residual||^2``)."""
 
-    force_external: float = 1e-2  # [1/N^2]
-    angular_momentum_rate: float = 1e-2  # [1/(N m)^2]
-    load_share: float = 1e-3  # [1/N^2]
-    swing_linear: float = 30.0  # [s^4/m^2]
-    swing_angular: float = 10.0
+    force_external: float = 1.0  # [1/N^2]
+    angular_momentum_rate: float = 0.1  # [1/(N m)^2]
+    load_share: float = 0.01  # [1/N^2]
+    swing_linear: float = 1000.0  # [s^4/m^2]
+    swing_angular: float = 300.0
     pelvis_orientation: float = 10.0
     torso_orientation: float = 5.0
     posture: float = 0.5

@@ -1,0 +1,134 @@
+"""The force-mapping QP (Section VII, eq. 53) on single ticks, with fixed inputs."""
+
+import numpy as np
+import pytest
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.systems.framework import DiagramBuilder
+
+from dcm_drake.builders.humanoid_walk import initial_standing_configuration
+from dcm_drake.core.contact_wrenches import friction_pyramid, sole_wrench_basis, wrench_basis
+from dcm_drake.core.footstep_plan import straight_walk
+from dcm_drake.core.walking_phases import Phase
+from dcm_drake.errors import InvalidInputError
+from dcm_drake.robot_config import load_robot_config
+from dcm_drake.robot_model import RobotModel, add_robot
+from dcm_drake.systems.force_mapping_qp import ForceMappingQP
+from dcm_drake.systems.walking_state_machine import SupportState
+
+G = 9.81
+
+
+@pytest.fixture(scope="module")
+def robot():
+    config = load_robot_config()
+    plant = MultibodyPlant(0.0)
+    instance = add_robot(plant, config)
+    plant.Finalize()
+    model = RobotModel.build(plant, config, instance)
+    plan = straight_walk(2, 0.3, 0.19)
+    q0 = initial_standing_configuration(plant, model, plan)
+    ctx = plant.CreateDefaultContext()
+    plant.SetPositions(ctx, q0)
+    return dict(plant=plant, model=model, plan=plan, q0=q0, com=plant.CalcCenterOfMassPositionInWorld(ctx),
+                mass=plant.CalcTotalMass(ctx))
+
+
+def solve(robot, f_ext, *, mu=None, support=None, ecmp=None):
+    plant, model, plan = robot["plant"], robot["model"], robot["plan"]
+    qp = ForceMappingQP(plant, model, plan.foot, mu=mu)
+    ctx = qp.CreateDefaultContext()
+    x = np.concatenate([robot["q0"], np.zeros(model.nv)])
+    qp.GetInputPort("plant_state").FixValue(ctx, x)
+    qp.GetInputPort("force_external_desired").FixValue(ctx, np.asarray(f_ext, float))
+    mid = 0.5 * (plan.initial_left.position + plan.initial_right.position)
+    qp.GetInputPort("ecmp_desired").FixValue(ctx, mid if ecmp is None else ecmp)
+    qp.GetInputPort("com_position").FixValue(ctx, robot["com"])
+    if support is None:
+        support = SupportState(Phase.STANCE, 0, plan.initial_left, plan.initial_right, True, True, None, None,
+                               0.0, np.inf)
+    qp.GetInputPort("support").FixValue(ctx, support)
+    qp.GetInputPort("swing_reference").FixValue(ctx, None)
+    xd = qp.EvalUniquePeriodicDiscreteUpdate(ctx).get_vector().value()
+    nu = model.nu
+    return dict(tau=xd[:nu], f_left=xd[nu:nu + 3], f_right=xd[nu + 3:nu + 6], failures=xd[nu + 6], ok=xd[nu + 8],
+                qp=qp, model=model)
+
+
+def test_friction_pyramid_edges_lie_on_the_cone():
+    mu = 0.7
+    edges = friction_pyramid([0, 0, 1], mu, 4)
+    for e in edges:
+        assert np.linalg.norm(e) == pytest.approx(1.0)
+        assert np.hypot(e[0], e[1]) / e[2] == pytest.approx(mu)
+    Q = wrench_basis([[0.1, 0.05, 0.0]], np.zeros(3), edges)
+    np.testing.assert_allclose(Q[:3, 0], np.cross([0.1, 0.05, 0.0], edges[0]))
+    assert sole_wrench_basis(np.zeros((4, 3)), mu).shape == (6, 16)
+
+
+def test_static_standing_holds_the_robot(robot):
+    m = robot["mass"]
+    r = solve(robot, [0.0, 0.0, m * G])
+    assert r["ok"] == 1.0 and r["failures"] == 0
+    total = r["f_left"] + r["f_right"]
+    np.testing.assert_allclose(total, [0, 0, m * G], atol=0.01 * m * G)  # forces sum to m g
+    assert r["f_left"][2] == pytest.approx(r["f_right"][2], rel=0.05)  # symmetric stance, even load
+    # The torques hold the robot: with these torques and forces the joint rows of the
+    # equations of motion give (near) zero acceleration at rest.
+    plant, model = robot["plant"], r["model"]
+    ctx = plant.CreateDefaultContext()
+    plant.SetPositions(ctx, robot["q0"])
+    from pydrake.multibody.tree import JacobianWrtVariable
+    world = plant.world_frame()
+    tau_contact = np.zeros(model.nv)
+    for foot, f in zip(model.feet, (r["f_left"], r["f_right"])):
+        J = plant.CalcJacobianTranslationalVelocity(ctx, JacobianWrtVariable.kV, foot.sole_frame, np.zeros(3),
+                                                    world, world)
+        tau_contact += J.T @ f
+    residual = model.B @ r["tau"] + plant.CalcGravityGeneralizedForces(ctx) + tau_contact
+    # Up to the sole torques (the per-point forces are not all at the sole origin), the
+    # gravity and contact loads are balanced by the joint torques.
+    assert np.abs(residual[6:]).max() < 0.1 * np.abs(model.B @ r["tau"]).max()
+
+
+def test_known_external_force_is_met_when_feasible(robot):
+    m = robot["mass"]
+    f_d = np.array([40.0, -25.0, m * G + 50.0])
+    r = solve(robot, f_d)
+    np.testing.assert_allclose(r["f_left"] + r["f_right"], f_d, atol=1.0)
+
+
+def test_friction_and_torque_bounds_are_respected(robot):
+    m = robot["mass"]
+    mu = 0.2
+    f_d = np.array([400.0, 0.0, m * G])  # needs mu > 0.58: infeasible, so it is met as far as friction allows
+    r = solve(robot, f_d, mu=mu)
+    assert r["ok"] == 1.0
+    for f in (r["f_left"], r["f_right"]):
+        # Within the cone up to OSQP's primal feasibility tolerance (eps_abs = 1e-3 on rho >= 0).
+        assert np.hypot(f[0], f[1]) <= mu * f[2] + 1e-4 * np.linalg.norm(f)
+    total = r["f_left"] + r["f_right"]
+    assert 0.95 * mu * total[2] <= total[0] <= (1 + 1e-3) * mu * total[2]  # as much as friction allows
+    limits = r["model"].torque_limits
+    assert np.all(np.abs(r["tau"]) <= limits + 1e-9)
+    # An extreme vertical force drives the knees to their torque limits, not beyond.
+    r = solve(robot, [0.0, 0.0, 20 * m * G])
+    assert np.all(np.abs(r["tau"]) <= limits + 1e-9)
+    assert np.max(np.abs(r["tau"]) / limits) > 0.99
+
+
+def test_single_support_puts_all_load_on_the_stance_foot(robot):
+    plan = robot["plan"]
+    m = robot["mass"]
+    support = SupportState(Phase.SINGLE_SUPPORT, 1, plan.initial_left, plan.initial_right, True, False,
+                           plan.steps[0].side, plan.steps[0], 0.0, 0.6)
+    r = solve(robot, [0.0, 0.0, m * G], support=support)
+    assert r["ok"] == 1.0
+    np.testing.assert_allclose(r["f_right"], 0.0, atol=1e-9)
+    assert r["f_left"][2] == pytest.approx(m * G, rel=0.02)
+
+
+def test_bad_parameters_are_refused(robot):
+    with pytest.raises(InvalidInputError, match="mu"):
+        ForceMappingQP(robot["plant"], robot["model"], robot["plan"].foot, mu=0.0)
+    with pytest.raises(InvalidInputError, match="solver"):
+        ForceMappingQP(robot["plant"], robot["model"], robot["plan"].foot, solver="gurobi")

@@ -1,0 +1,81 @@
+"""The humanoid walks (issue: torque-controlled walking on flat ground)."""
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from dcm_drake.builders.humanoid_walk import WalkSettings
+from dcm_drake.core.footstep_plan import straight_walk
+from dcm_drake.experiments.walk import SUMMARY_KEYS, run_walk
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def assert_acceptance(s, n_steps):
+    assert not s["fell"]
+    assert s["steps_completed"] == n_steps
+    assert s["dcm_error_rms"] < 0.02
+    assert s["dcm_error_max"] < 0.05
+    assert s["foothold_error_max"] < 0.02
+    assert s["final_position_error"] < 0.05
+    assert s["qp_failures"] == 0
+
+
+def fig9_plan_for_robot():
+    return straight_walk(4, 0.5, 0.2, first_foot="right", t_step=0.8, t_ds=0.2, t_initial_transfer=0.8)
+
+
+def test_short_walk_meets_acceptance():
+    plan = straight_walk(3, 0.3, 0.19, t_step=0.8, t_ds=0.2)
+    result = run_walk(plan, WalkSettings(generator="cds"), progress=False)
+    assert set(SUMMARY_KEYS) <= set(result.summary)
+    assert_acceptance(result.summary, 3)
+
+
+@pytest.mark.slow
+def test_default_walk_script_meets_acceptance(tmp_path):
+    r = subprocess.run([sys.executable, str(ROOT / "diagrams" / "walk.py"), "--out", str(tmp_path)],
+                       capture_output=True, text=True, timeout=1800)
+    assert r.returncode == 0, r.stdout + r.stderr
+    s = json.loads((tmp_path / "walk_summary.json").read_text())
+    assert list(s)[:len(SUMMARY_KEYS)] == list(SUMMARY_KEYS)
+    assert_acceptance(s, 10)
+    for name in ("walk_tracking.png", "walk_foot_forces.png"):
+        assert (tmp_path / name).stat().st_size > 20_000
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("generator", ["disc", "cds", "ht"])
+def test_fig9_plan_with_each_generator(generator):
+    result = run_walk(fig9_plan_for_robot(), WalkSettings(generator=generator), progress=False)
+    s = result.summary
+    assert not s["fell"] and s["steps_completed"] == 4
+    if generator == "cds":
+        assert_acceptance(s, 4)
+
+
+@pytest.mark.slow
+def test_planned_foot_forces_continuous_for_cds_jump_for_disc():
+    plan = straight_walk(3, 0.3, 0.19, t_step=0.8, t_ds=0.2)
+    jumps = {}
+    for generator in ("disc", "cds"):
+        r = run_walk(plan, WalkSettings(generator=generator), progress=False)
+        t, fp = r.logs["contact_forces_planned"]
+        walking = t > 0.6
+        jumps[generator] = np.abs(np.diff(fp[walking][:, [2, 5]], axis=0)).max()
+    assert jumps["disc"] > 5 * jumps["cds"]
+
+
+@pytest.mark.slow
+def test_standing_still_for_5_s_drifts_less_than_1_cm():
+    plan = straight_walk(1, 0.3, 0.19)
+    result = run_walk(plan, WalkSettings(start_time=math.inf), duration=5.0, progress=False)
+    _, x = result.logs["state"]
+    drift = np.linalg.norm(x[-1, 4:7] - x[0, 4:7])  # pelvis position (after the quaternion)
+    assert not result.summary["fell"]
+    assert drift < 0.01
