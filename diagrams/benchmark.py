@@ -3,7 +3,9 @@
 
     python diagrams/benchmark.py [--only reference] [--out DIR]
 
-Sections: ``reference`` (DCM plan build and per-tick query vs Drake's ZmpPlanner).
+Sections: ``reference`` (DCM plan build and per-tick query vs Drake's ZmpPlanner),
+``systems`` (per-tick cost of the state machine, generator and controller; reduced
+closed-loop real-time factor).
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ from dcm_drake.experiments import benchmark as bench
 
 SECTIONS = {
     "reference": (bench.bench_dcm_reference, bench.format_dcm_reference),
+    "systems": (bench.bench_systems, bench.format_systems),
 }
 
 

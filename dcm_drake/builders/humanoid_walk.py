@@ -137,9 +137,12 @@ def build_humanoid_walk(plan: FootstepPlan, robot: RobotConfig | None = None,
     dz = float(com0[2] - mid[2]) if s.delta_z_vrp is None else s.delta_z_vrp
     b = dcm_time_constant(dz, s.g)
 
-    source = builder.AddNamedSystem("footstep_source", FootstepSource(plan, s.control_period))
-    sm = builder.AddNamedSystem("walking_state_machine",
-                                WalkingStateMachine(plan, s.control_period, s.n_preview, s.start_time))
+    source = builder.AddNamedSystem("footstep_source", FootstepSource(plan, s.control_period,
+                                                                      accept_adjustments=False))
+    # The state machine ticks 1 us after the plant and the QP, so that Drake does not
+    # rewrite its state (and recompute everything that depends on it) every tick.
+    sm = builder.AddNamedSystem("walking_state_machine", WalkingStateMachine(
+        plan, s.control_period, s.n_preview, s.start_time, event_offset=1e-3 * s.control_period))
     gen = builder.AddNamedSystem("dcm_trajectory_generator", DcmTrajectoryGenerator(s.generator, dz, s.g))
     check_generator_for_plan(gen.generator, plan)
     estimator = builder.AddNamedSystem("centroidal_state_estimator",
@@ -192,8 +195,21 @@ def build_humanoid_walk(plan: FootstepPlan, robot: RobotConfig | None = None,
         logs[name] = LogVectorOutput(port, builder, s.log_period)
         logs[name].set_name(f"log_{name}")
     if meshcat is not None:
-        from pydrake.visualization import AddDefaultVisualization
-        AddDefaultVisualization(builder, meshcat)
+        # Meshcat only (AddDefaultVisualization would also publish LCM messages, and
+        # draws contact forces at 10 N/m: metres-long arrows for this robot).
+        from dcm_drake.visualization.walk_markers import add_walk_markers, frame_plan_camera
+        from pydrake.geometry import MeshcatVisualizer, MeshcatVisualizerParams, Rgba, Role
+        from pydrake.multibody.meshcat import ContactVisualizer, ContactVisualizerParams
+        MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, MeshcatVisualizerParams(
+            role=Role.kIllustration, prefix="illustration"))
+        MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, MeshcatVisualizerParams(
+            role=Role.kProximity, prefix="proximity", default_color=Rgba(0.8, 0.0, 0.0, 0.5),
+            visible_by_default=False))
+        ContactVisualizer.AddToBuilder(builder, plant, meshcat, ContactVisualizerParams(
+            newtons_per_meter=1000.0, radius=0.004))  # 0.1 m per 100 N
+        add_walk_markers(builder, meshcat, dict(generator=gen, estimator=estimator, controller=controller,
+                                                state_machine=sm), plan, dz)
+        frame_plan_camera(meshcat, plan)
     diagram = builder.Build()
     diagram.set_name("humanoid_walk")
     systems = dict(source=source, state_machine=sm, generator=gen, estimator=estimator, controller=controller,

@@ -116,3 +116,94 @@ def format_dcm_reference(r: dict) -> str:
         + "; query on the whole-walk spline: " + ", ".join(f"{n} {r[n]['query_whole_walk_us']:.2f} us"
                                                           for n in ("disc", "cds", "ht")))
     return "\n".join(lines)
+
+
+def bench_systems(sim_time: float = 8.0, repeats: int = 3) -> dict:
+    """Issue 3: per-tick cost (1 kHz, ``Simulator``) of the walking state machine, the DCM
+    trajectory generator and the DCM controller, alone and together, and the real-time
+    factor of the reduced closed loop (point mass, Fig. 9 plan, each generator).
+
+    Each system is added in turn to a diagram ticked at 1 kHz whose output is logged
+    every tick (so it is evaluated every tick); the cost of a system is the difference
+    of wall time per tick to the diagram without it (the baseline: the footstep source,
+    a logger and the simulator)."""
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
+
+    from dcm_drake.builders.reduced_model import build_reduced_walk, initial_com
+    from dcm_drake.core.footstep_plan import straight_walk
+    from dcm_drake.systems.dcm_controller import DcmController
+    from dcm_drake.systems.dcm_trajectory_generator import DcmTrajectoryGenerator
+    from dcm_drake.systems.footstep_source import FootstepSource
+    from dcm_drake.systems.walking_state_machine import WalkingStateMachine
+
+    plan = straight_walk(int(sim_time / 0.8) + 2, 0.3, 0.2)
+    dt = 1e-3
+
+    def per_tick(level: int) -> float:
+        b = DiagramBuilder()
+        src = b.AddSystem(FootstepSource(plan, dt))
+        if level >= 1:
+            sm = b.AddSystem(WalkingStateMachine(plan, dt))
+            b.Connect(src.get_output_port(), sm.GetInputPort("footstep_plan"))
+            port = sm.GetOutputPort("time_in_phase")
+        if level >= 2:
+            gen = b.AddSystem(DcmTrajectoryGenerator("cds", 0.8))
+            for name in ("phase", "time_in_phase", "support", "previewed_steps"):
+                b.Connect(sm.GetOutputPort(name), gen.GetInputPort(name))
+            port = gen.GetOutputPort("dcm_desired")
+        if level >= 3:
+            c = b.AddSystem(DcmController(3.0, 0.8, 60.0))
+            com = b.AddSystem(ConstantVectorSource([0.0, 0.0, 0.8]))
+            vel = b.AddSystem(ConstantVectorSource([0.0, 0.0, 0.0]))
+            b.Connect(com.get_output_port(), c.GetInputPort("com_position"))
+            b.Connect(vel.get_output_port(), c.GetInputPort("com_velocity"))
+            b.Connect(gen.GetOutputPort("dcm_desired"), c.GetInputPort("dcm_desired"))
+            b.Connect(gen.GetOutputPort("dcm_velocity_desired"), c.GetInputPort("dcm_velocity_desired"))
+            port = c.GetOutputPort("force_external_desired")
+        if level == 0:
+            port = b.AddSystem(ConstantVectorSource([0.0])).get_output_port()
+        LogVectorOutput(port, b, dt)
+        diagram = b.Build()
+
+        def run():
+            sim = Simulator(diagram)
+            sim.Initialize()
+            sim.AdvanceTo(sim_time)
+
+        return median_time(run, repeats, warmup=1) / (sim_time / dt)
+
+    base, sm, gen, ctl = (per_tick(level) for level in (0, 1, 2, 3))
+    out = {"state_machine_us": 1e6 * (sm - base), "generator_us": 1e6 * (gen - sm),
+           "controller_us": 1e6 * (ctl - gen), "together_us": 1e6 * (ctl - base),
+           "logger_and_simulator_us": 1e6 * base}
+    from dcm_drake.experiments.fig9 import fig9_plan
+    rtf = {}
+    for name in ("disc", "cds", "ht"):
+        walk = build_reduced_walk(fig9_plan(), name, n_preview=None)
+
+        def run():
+            sim = Simulator(walk.diagram)
+            ctx = sim.get_mutable_context()
+            walk.plant.set_com(walk.plant.GetMyMutableContextFromRoot(ctx), initial_com(fig9_plan(), 0.8))
+            sim.Initialize()
+            sim.AdvanceTo(5.0)
+
+        rtf[name] = 5.0 / median_time(run, repeats, warmup=0)
+    out["reduced_loop_real_time_factor"] = rtf
+    return out
+
+
+def format_systems(r: dict) -> str:
+    rtf = r["reduced_loop_real_time_factor"]
+    return "\n".join([
+        "LeafSystems per tick at 1 kHz in a Simulator (cost added to a diagram without them)",
+        f"  walking state machine      {r['state_machine_us']:7.1f} us",
+        f"  DCM trajectory generator   {r['generator_us']:7.1f} us",
+        f"  DCM controller             {r['controller_us']:7.1f} us",
+        f"  the three together         {r['together_us']:7.1f} us   (goal < 100 us)",
+        f"  (simulator + logger alone  {r['logger_and_simulator_us']:7.1f} us)",
+        "  reduced closed loop (point mass, Fig. 9 plan, default RK3 integrator) real-time factor: "
+        + ", ".join(f"{k} {v:.1f}" for k, v in rtf.items()),
+    ])

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.multibody.plant import ContactResults
-from pydrake.systems.framework import LeafSystem
+from pydrake.systems.framework import LeafSystem, ValueProducer
 
 
 class ContactForceSensor(LeafSystem):
@@ -20,28 +20,28 @@ class ContactForceSensor(LeafSystem):
         self._right = model.right_foot.body.index()
         self._robot = set(plant.GetBodyIndices(model.instance))
         self._results = self.DeclareAbstractInputPort("contact_results", AbstractValue.Make(ContactResults()))
-        self.DeclareVectorOutputPort("foot_forces", 6, self._calc_forces)
-        self.DeclareVectorOutputPort("non_foot_contacts", 1, self._calc_others)
+        self._sums = self.DeclareCacheEntry(
+            "contact_sums", ValueProducer(allocate=lambda: AbstractValue.Make(np.zeros(7)), calc=self._calc_sums),
+            prerequisites_of_calc={self.input_port_ticket(self._results.get_index())})
+        self.DeclareVectorOutputPort("foot_forces", 6, lambda c, y: y.SetFromVector(self._sums.Eval(c)[:6]))
+        self.DeclareVectorOutputPort("non_foot_contacts", 1, lambda c, y: y.SetAtIndex(0, self._sums.Eval(c)[6]))
 
-    def _calc_forces(self, context, output):
+    def _calc_sums(self, context, value):
+        """Forces on the feet (6) and the number of other robot bodies in contact (1)."""
         results = self._results.Eval(context)
-        f = np.zeros(6)
-        for i in range(results.num_point_pair_contacts()):
-            info = results.point_pair_contact_info(i)
-            force = info.contact_force()  # on body B, from body A
-            for index, sign in ((info.bodyB_index(), 1.0), (info.bodyA_index(), -1.0)):
-                if index == self._left:
-                    f[:3] += sign * force
-                elif index == self._right:
-                    f[3:] += sign * force
-        output.SetFromVector(f)
-
-    def _calc_others(self, context, output):
-        results = self._results.Eval(context)
+        out = np.zeros(7)
         touching = set()
+        left, right, robot = self._left, self._right, self._robot
         for i in range(results.num_point_pair_contacts()):
             info = results.point_pair_contact_info(i)
-            for index in (info.bodyA_index(), info.bodyB_index()):
-                if index in self._robot and index not in (self._left, self._right):
+            a, b = info.bodyA_index(), info.bodyB_index()
+            force = info.contact_force()  # on body B, from body A
+            for index, sign in ((b, 1.0), (a, -1.0)):
+                if index == left:
+                    out[:3] += sign * force
+                elif index == right:
+                    out[3:6] += sign * force
+                elif index in robot:
                     touching.add(index)
-        output.SetAtIndex(0, float(len(touching)))
+        out[6] = len(touching)
+        value.set_value(out)

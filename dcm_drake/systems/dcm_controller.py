@@ -6,7 +6,8 @@ scalar conversion differentiate through it (Section VI is verified that way).
 
 from __future__ import annotations
 
-from pydrake.systems.framework import LeafSystem_
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import LeafSystem_, ValueProducer
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from dcm_drake.core import dcm
@@ -38,36 +39,28 @@ def DcmController_(T):
             self._com_vel = self.DeclareVectorInputPort("com_velocity", 3)
             self._dcm_d = self.DeclareVectorInputPort("dcm_desired", 3)
             self._dcm_vel_d = self.DeclareVectorInputPort("dcm_velocity_desired", 3)
-            self.DeclareVectorOutputPort("vrp_command", 3, self._calc_vrp)
-            self.DeclareVectorOutputPort("ecmp_command", 3, self._calc_ecmp)
-            self.DeclareVectorOutputPort("force_external_desired", 3, self._calc_force_external)
-            self.DeclareVectorOutputPort("force_total_command", 3, self._calc_force_total)
+            # One computation for the four outputs, cached until an input changes.
+            self._law = self.DeclareCacheEntry(
+                "tracking_law", ValueProducer(allocate=lambda: AbstractValue.Make(None), calc=self._calc_law),
+                prerequisites_of_calc={self.all_input_ports_ticket()})
+            self.DeclareVectorOutputPort("vrp_command", 3, lambda c, y: y.SetFromVector(self._law.Eval(c)[0]))
+            self.DeclareVectorOutputPort("ecmp_command", 3, lambda c, y: y.SetFromVector(self._law.Eval(c)[1]))
+            self.DeclareVectorOutputPort("force_external_desired", 3,
+                                         lambda c, y: y.SetFromVector(self._law.Eval(c)[2]))
+            self.DeclareVectorOutputPort("force_total_command", 3, lambda c, y: y.SetFromVector(self._law.Eval(c)[3]))
 
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, other.k_xi, other.delta_z_vrp, other.mass, other.g, converter=converter)
 
-        def _inputs(self, context):
+        def _calc_law(self, context, value):
+            """(32), (11), (34), (36) from the estimated CoM state and the reference."""
             x = self._com.Eval(context)
-            xi = dcm.dcm_from_com(x, self._com_vel.Eval(context), self.b)
-            return x, xi, self._dcm_d.Eval(context), self._dcm_vel_d.Eval(context)
-
-        def _vrp(self, context):
-            x, xi, xi_d, xid_d = self._inputs(context)
-            return x, dcm.dcm_tracking_vrp(xi, xi_d, xid_d, self.k_xi, self.b)
-
-        def _calc_vrp(self, context, output):
-            output.SetFromVector(self._vrp(context)[1])
-
-        def _calc_ecmp(self, context, output):
-            output.SetFromVector(dcm.vrp_to_ecmp(self._vrp(context)[1], self.delta_z_vrp))
-
-        def _calc_force_external(self, context, output):
-            x, vrp = self._vrp(context)
-            output.SetFromVector(dcm.desired_external_force(x, vrp, self.mass, self.delta_z_vrp, self.g))
-
-        def _calc_force_total(self, context, output):
-            x, xi, xi_d, xid_d = self._inputs(context)
-            output.SetFromVector(dcm.commanded_total_force(x, xi, xi_d, xid_d, self.mass, self.k_xi, self.b))
+            xi = dcm.dcm_from_com(x, self._com_vel.Eval(context), self.b)  # eq. (3)
+            xi_d, xid_d = self._dcm_d.Eval(context), self._dcm_vel_d.Eval(context)
+            vrp = dcm.dcm_tracking_vrp(xi, xi_d, xid_d, self.k_xi, self.b)
+            value.set_value((vrp, dcm.vrp_to_ecmp(vrp, self.delta_z_vrp),
+                             dcm.desired_external_force(x, vrp, self.mass, self.delta_z_vrp, self.g),
+                             dcm.commanded_total_force(x, xi, xi_d, xid_d, self.mass, self.k_xi, self.b)))
 
     return Impl
 

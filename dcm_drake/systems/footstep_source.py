@@ -29,12 +29,15 @@ class FootstepSource(LeafSystem):
     The plan lives in the context's abstract state. Upcoming steps can be changed while
     the simulation runs, either through the optional abstract input ``step_adjustment``
     (a :class:`StepAdjustment` or ``None``, applied by a periodic update every
-    ``period``) or from a script between ``AdvanceTo`` calls with :meth:`set_plan` /
-    :meth:`adjust_step`. Every change builds a new, re-validated plan
+    ``period``; declared only with ``accept_adjustments``) or from a script between
+    ``AdvanceTo`` calls with :meth:`set_plan` / :meth:`adjust_step`. (Without
+    adjustments the source has no event: a discrete ``MultibodyPlant`` with sampled
+    output ports would otherwise make Drake rewrite its state, and invalidate the plan
+    output, on every step.) Every change builds a new, re-validated plan
     (:class:`~dcm_drake.errors.InvalidInputError` if it breaks a rule).
     """
 
-    def __init__(self, plan: FootstepPlan, period: float = 1e-3):
+    def __init__(self, plan: FootstepPlan, period: float = 1e-3, accept_adjustments: bool = True):
         super().__init__()
         if not isinstance(plan, FootstepPlan):
             raise InvalidInputError("FootstepSource.plan", "must be a FootstepPlan", type(plan).__name__)
@@ -42,8 +45,10 @@ class FootstepSource(LeafSystem):
         self.DeclareAbstractOutputPort(
             "footstep_plan", lambda: AbstractValue.Make(plan), self._calc_plan,
             prerequisites_of_calc={self.abstract_state_ticket(self._plan_index)})
-        self._adjust_port = self.DeclareAbstractInputPort("step_adjustment", AbstractValue.Make(None))
-        self.DeclarePeriodicUnrestrictedUpdateEvent(period, 0.0, self._apply_adjustment)
+        self._adjust_port = None
+        if accept_adjustments:
+            self._adjust_port = self.DeclareAbstractInputPort("step_adjustment", AbstractValue.Make(None))
+            self.DeclarePeriodicUnrestrictedUpdateEvent(period, 0.0, self._apply_adjustment)
 
     def get_plan(self, context) -> FootstepPlan:
         return context.get_abstract_state(self._plan_index).get_value()

@@ -78,8 +78,10 @@ class ForceMappingQP(LeafSystem):
         self.solver_name = solver
         self._options = SolverOptions()
         if solver == "osqp":
+            # No Ruiz scaling: on this problem it converges in 50 instead of 125 iterations
+            # to an equally optimal point (measured, diagrams/benchmark.py --only qp).
             for key, value in (("eps_abs", 1e-3), ("eps_rel", 1e-3), ("max_iter", 4000), ("polishing", 0),
-                               ("verbose", 0)):
+                               ("scaling", 0), ("verbose", 0)):
                 self._options.SetOption(OsqpSolver.id(), key, value)
         self._result = MathematicalProgramResult()
         # Ports and state.

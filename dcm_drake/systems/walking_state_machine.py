@@ -1,10 +1,17 @@
 """The walking state machine of Section IV-C (Fig. 8) as a Drake system.
 
-State (abstract, in the context): :class:`WalkingState` — phase, step, phase start
-time, where each foot is, and the preview window latched at the start of the
-current step. A periodic update at the control period applies the transitions of
-Fig. 8; on ticks without a transition it reports ``DidNothing``, so Drake keeps every
-downstream cache (e.g. the generator's per-step precomputation) valid.
+State (in the context): :class:`WalkingState` — phase, step, phase start time, where
+each foot is, and the preview window latched at the start of the current step —
+stored as one numeric discrete-state vector (:func:`encode_state`). A periodic
+discrete update at the control period applies the transitions of Fig. 8; on ticks
+without a transition it reports ``DidNothing``, so Drake keeps every downstream cache
+(e.g. the generator's per-step precomputation) valid. (Numeric rather than abstract
+state on purpose: a discrete ``MultibodyPlant`` with sampled output ports runs an
+unrestricted update every step, and Drake then rewrites the abstract state of every
+system that has unrestricted events of its own, invalidating its dependents.) Drake
+likewise rewrites the discrete state of every system with a discrete update at an
+instant where another system's update succeeds (the plant, the QP): in such diagrams
+give the machine a small ``event_offset`` so that it ticks on its own.
 """
 
 from __future__ import annotations
@@ -12,10 +19,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 
+import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.systems.framework import EventStatus, LeafSystem
+from pydrake.systems.framework import EventStatus, LeafSystem, ValueProducer
 
-from dcm_drake.core.footstep_plan import Foothold, FootstepPlan, Side
+from dcm_drake.core.footstep_plan import FootGeometry, Foothold, FootstepPlan, Side
 from dcm_drake.core.preview import DEFAULT_PREVIEW, PreviewWindow, check_preview, preview_window
 from dcm_drake.core.walking_phases import Phase
 from dcm_drake.errors import InvalidInputError, require_positive
@@ -114,9 +122,13 @@ class WalkingStateMachine(LeafSystem):
     """
 
     def __init__(self, initial_plan: FootstepPlan, period: float = 1e-3,
-                 n_preview: int | None = DEFAULT_PREVIEW, start_time: float = 0.0):
+                 n_preview: int | None = DEFAULT_PREVIEW, start_time: float = 0.0,
+                 preview_capacity: int | None = None, event_offset: float = 0.0):
         super().__init__()
         require_positive("WalkingStateMachine.period", period)
+        if not 0.0 <= event_offset < period:
+            raise InvalidInputError("WalkingStateMachine.event_offset", f"must lie in [0, period = {period:g} s)",
+                                    event_offset)
         check_preview(n_preview)
         if not isinstance(initial_plan, FootstepPlan):
             raise InvalidInputError("WalkingStateMachine.initial_plan", "must be a FootstepPlan",
@@ -126,26 +138,38 @@ class WalkingStateMachine(LeafSystem):
         self.period = float(period)
         self.n_preview = n_preview
         self.start_time = float(start_time)
+        # Feet a latched window can hold: the preview, or (previewing all steps) the
+        # initial plan's and 64 more for plans extended while walking.
+        self.capacity = (n_preview if n_preview is not None else initial_plan.n_steps + 65) \
+            if preview_capacity is None else int(preview_capacity)
         initial = WalkingState(Phase.STANCE, 0, 0.0, initial_plan.initial_left, initial_plan.initial_right, None)
-        self._state_index = self.DeclareAbstractState(AbstractValue.Make(initial))
+        self._xd = self.DeclareDiscreteState(encode_state(initial, self.capacity))
         self._plan_port = self.DeclareAbstractInputPort("footstep_plan", AbstractValue.Make(initial_plan))
-        state_ticket = {self.abstract_state_ticket(self._state_index)}
+        state_ticket = {self.discrete_state_ticket(self._xd)}
+        self._decoded = self.DeclareCacheEntry(
+            "walking_state", ValueProducer(allocate=lambda: AbstractValue.Make(initial), calc=self._calc_decoded),
+            prerequisites_of_calc=state_ticket)
+        decoded = {self._decoded.ticket()}
         self.DeclareVectorOutputPort("phase", 1, lambda c, y: y.SetAtIndex(0, float(self._state(c).phase)),
-                                     prerequisites_of_calc=state_ticket)
+                                     prerequisites_of_calc=decoded)
         self.DeclareVectorOutputPort("step_index", 1, lambda c, y: y.SetAtIndex(0, float(self._state(c).step)),
-                                     prerequisites_of_calc=state_ticket)
+                                     prerequisites_of_calc=decoded)
         self.DeclareVectorOutputPort("time_in_phase", 1, self._calc_time_in_phase)
         self.DeclareAbstractOutputPort(
             "support", lambda: AbstractValue.Make(self._support(initial, initial_plan)), self._calc_support,
-            prerequisites_of_calc=state_ticket | {self.input_port_ticket(self._plan_port.get_index())})
+            prerequisites_of_calc=decoded | {self.input_port_ticket(self._plan_port.get_index())})
         self.DeclareAbstractOutputPort(
             "previewed_steps", lambda: AbstractValue.Make(None), lambda c, y: y.set_value(self._state(c).window),
-            prerequisites_of_calc=state_ticket)
-        self.DeclarePeriodicUnrestrictedUpdateEvent(self.period, 0.0, self._update)
+            prerequisites_of_calc=decoded)
+        self.event_offset = float(event_offset)
+        self.DeclarePeriodicDiscreteUpdateEvent(self.period, self.event_offset, self._update)
 
     # ---- queries ------------------------------------------------------------------------
+    def _calc_decoded(self, context, value):
+        value.set_value(decode_state(context.get_discrete_state(self._xd).value()))
+
     def _state(self, context) -> WalkingState:
-        return context.get_abstract_state(self._state_index).get_value()
+        return self._decoded.Eval(context)
 
     def get_walking_state(self, context) -> WalkingState:
         return self._state(context)
@@ -169,14 +193,18 @@ class WalkingStateMachine(LeafSystem):
         output.set_value(self._support(self._state(context), self._plan_port.Eval(context)))
 
     # ---- transitions ----------------------------------------------------------------------
-    def _update(self, context, state):
+    def _update(self, context, discrete_state):
         s = self._state(context)
         plan = self._plan_port.Eval(context)
         t = context.get_time()
         new = self.transition(s, plan, t)
         if new is s:
             return EventStatus.DidNothing()
-        state.get_mutable_abstract_state(self._state_index).set_value(new)
+        if new.window is not None and len(new.window.feet) > self.capacity:
+            raise InvalidInputError("WalkingStateMachine.preview_capacity",
+                                    f"the preview window has {len(new.window.feet)} feet; the state machine "
+                                    f"holds {self.capacity}", len(new.window.feet))
+        discrete_state.set_value(self._xd, encode_state(new, self.capacity))
         return EventStatus.Succeeded()
 
     def transition(self, s: WalkingState, plan: FootstepPlan, t: float) -> WalkingState:
@@ -226,3 +254,59 @@ def _same_window(a: PreviewWindow, b: PreviewWindow) -> bool:
         return False
     return all(f.side is g.side and f.yaw == g.yaw and (f.position == g.position).all()
                for f, g in zip(a.feet, b.feet))
+
+
+# ---- the state as numbers ------------------------------------------------------------------
+_FOOT = 5  # x, y, z, yaw, side (+1 left, -1 right)
+_HEAD = 3 + 2 * _FOOT + 1  # phase, step, phase_start, left, right, has_window
+_WINDOW = 11  # step, n_feet, final, t_ds, alpha_ds_ini, alpha_ht, t_initial_transfer, foot (4)
+
+
+def _foot_numbers(f: Foothold) -> list[float]:
+    return [*f.position.tolist(), f.yaw, f.side.sign]
+
+
+def _foothold(v) -> Foothold:
+    return Foothold(v[:3], v[3], Side.LEFT if v[4] > 0 else Side.RIGHT)
+
+
+def encode_state(s: WalkingState, capacity: int) -> np.ndarray:
+    """:class:`WalkingState` as the state machine's discrete-state vector."""
+    out = np.zeros(_HEAD + _WINDOW + (_FOOT + 1) * capacity)
+    out[:3] = (float(s.phase), float(s.step), s.phase_start)
+    out[3:3 + _FOOT] = _foot_numbers(s.left)
+    out[3 + _FOOT:3 + 2 * _FOOT] = _foot_numbers(s.right)
+    w = s.window
+    if w is not None:
+        out[_HEAD - 1] = 1.0
+        g = w.foot
+        out[_HEAD:_HEAD + _WINDOW] = (w.step, len(w.feet), float(w.final), w.t_ds, w.alpha_ds_ini, w.alpha_ht,
+                                      w.t_initial_transfer, g.length, g.width, g.heel_ecmp_offset,
+                                      g.toe_ecmp_offset)
+        feet = _HEAD + _WINDOW
+        for i, f in enumerate(w.feet):
+            out[feet + _FOOT * i: feet + _FOOT * (i + 1)] = _foot_numbers(f)
+        durations = feet + _FOOT * capacity
+        out[durations:durations + len(w.support_durations)] = w.support_durations
+    return out
+
+
+def decode_state(v: np.ndarray) -> WalkingState:
+    """The inverse of :func:`encode_state`."""
+    window = None
+    capacity = (len(v) - _HEAD - _WINDOW) // (_FOOT + 1)
+    if v[_HEAD - 1] > 0.5:
+        h = v[_HEAD:_HEAD + _WINDOW]
+        n = int(round(h[1]))
+        feet = _HEAD + _WINDOW
+        durations = feet + _FOOT * capacity
+        final = bool(h[2] > 0.5)
+        n_dur = n - 1 if final else n  # see PreviewWindow
+        window = PreviewWindow(
+            step=int(round(h[0])), feet=tuple(_foothold(v[feet + _FOOT * i: feet + _FOOT * (i + 1)])
+                                              for i in range(n)),
+            support_durations=tuple(float(d) for d in v[durations:durations + n_dur]), final=final,
+            t_ds=float(h[3]), alpha_ds_ini=float(h[4]), alpha_ht=float(h[5]), foot=FootGeometry(*h[7:11]),
+            t_initial_transfer=float(h[6]))
+    return WalkingState(Phase(int(round(v[0]))), int(round(v[1])), float(v[2]), _foothold(v[3:3 + _FOOT]),
+                        _foothold(v[3 + _FOOT:3 + 2 * _FOOT]), window)
