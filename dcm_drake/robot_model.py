@@ -38,6 +38,7 @@ __all__ = [
     "RobotModel",
     "add_robot",
     "add_ground",
+    "ground_friction",
     "check_robot_config",
     "standing_configuration",
     "standing_configuration_ik",
@@ -149,28 +150,17 @@ def combined_friction(mu_a: float, mu_b: float) -> float:
     return 2.0 * mu_a * mu_b / (mu_a + mu_b)
 
 
-def add_ground(plant: MultibodyPlant, scene_graph, config: RobotConfig, instance: ModelInstanceIndex,
-               *, mu: float | None = None, ground_z: float = 0.0, size_xy: float = 200.0,
-               thickness: float = 1.0) -> None:
-    """Add a flat ground box (top face at ``ground_z``) to an unfinalized ``plant``.
-
-    Drake combines the friction of two touching geometries as 2 a b / (a + b), so
-    the ground's own friction is chosen such that the *effective* foot-ground
-    friction equals ``mu`` (default ``config.mu``), given the friction of the
-    foot contact geometry read from ``scene_graph``. Raises
-    :class:`InvalidInputError` if the feet carry no collision geometry, if their
-    frictions differ, or if ``mu`` cannot be reached (``mu >= 2 * foot_mu``).
-
-    A box rather than a ``HalfSpace``: Drake warns about rigid half spaces
-    (deformable contact), and a box also serves as a step for stairs.
-    """
-    from pydrake.geometry import Box
-
+def ground_friction(plant: MultibodyPlant, scene_graph, config: RobotConfig, instance: ModelInstanceIndex,
+                    mu: float | None = None) -> CoulombFriction:
+    """The friction to give ground geometry so that the *effective* foot-ground friction is
+    ``mu`` (default ``config.mu``): Drake combines two geometries' friction as
+    2 a b / (a + b), with the foot contact geometry's friction read from ``scene_graph``.
+    Raises :class:`InvalidInputError` if the feet carry no collision geometry, if their
+    frictions differ, or if ``mu`` cannot be reached (``mu >= 2 * foot_mu``)."""
     mu = config.mu if mu is None else mu
     require_finite("mu", mu)
     if not mu > 0.0:
         raise InvalidInputError("mu", "must be > 0", mu)
-    require_finite("ground_z", ground_z)
     inspector = scene_graph.model_inspector()
     foot_mus = set()
     for side in SIDES:
@@ -189,10 +179,25 @@ def add_ground(plant: MultibodyPlant, scene_graph, config: RobotConfig, instance
     if not mu < 2.0 * foot_mu:
         raise InvalidInputError("mu", f"must be < 2 * foot geometry friction = {2 * foot_mu:g}", mu)
     ground_mu = mu * foot_mu / (2.0 * foot_mu - mu)
+    return CoulombFriction(ground_mu, ground_mu)
+
+
+def add_ground(plant: MultibodyPlant, scene_graph, config: RobotConfig, instance: ModelInstanceIndex,
+               *, mu: float | None = None, ground_z: float = 0.0, size_xy: float = 200.0,
+               thickness: float = 1.0) -> None:
+    """Add a flat ground box (top face at ``ground_z``) to an unfinalized ``plant``, with
+    the friction of :func:`ground_friction` (effective foot-ground friction ``mu``).
+
+    A box rather than a ``HalfSpace``: Drake warns about rigid half spaces
+    (deformable contact), and a box also serves as a step for stairs.
+    """
+    from pydrake.geometry import Box
+
+    require_finite("ground_z", ground_z)
+    friction = ground_friction(plant, scene_graph, config, instance, mu)
     X_WG = RigidTransform([0.0, 0.0, ground_z - thickness / 2])
     box = Box(size_xy, size_xy, thickness)
-    plant.RegisterCollisionGeometry(plant.world_body(), X_WG, box, "ground",
-                                    CoulombFriction(ground_mu, ground_mu))
+    plant.RegisterCollisionGeometry(plant.world_body(), X_WG, box, "ground", friction)
     plant.RegisterVisualGeometry(plant.world_body(), X_WG, box, "ground_visual",
                                  np.array([0.55, 0.6, 0.55, 1.0]))
 

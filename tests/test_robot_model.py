@@ -133,7 +133,7 @@ def test_height(setup):
     X_WL, X_WR = sole_poses(plant, model, context)
     assert min(bottoms) == pytest.approx(X_WL.translation()[2], abs=1e-12)
     height = max(tops) - X_WL.translation()[2]
-    assert 1.60 <= height <= 1.75
+    assert 1.50 <= height <= 1.80  # an adult humanoid (issue: 1.5-1.8 m)
     # hip width and foot size
     assert 0.18 <= model.nominal_stance_width <= 0.20
     assert model.left_foot.length == pytest.approx(0.22) and model.left_foot.width == pytest.approx(0.10)
@@ -241,7 +241,12 @@ def test_bent_knee_stance_keeps_sole_flat(setup, a, side):
                                        f"{side}_ankle_pitch": -a}, {"l": "left", "r": "right"}[side])
     assert X.rotation().IsNearlyIdentity(1e-12)
     np.testing.assert_allclose(X.translation()[:2], straight.translation()[:2], atol=1e-12)
-    assert X.translation()[2] == pytest.approx(straight.translation()[2] + 0.8 * (1 - math.cos(a)))
+    # The sole rises by the leg's vertical shortening, leg = hip-pitch-to-ankle-pitch distance.
+    context = plant.CreateDefaultContext()
+    hip = plant.GetJointByName(f"{side}_hip_pitch").frame_on_child().CalcPoseInWorld(context).translation()
+    ankle = plant.GetJointByName(f"{side}_ankle_pitch").frame_on_child().CalcPoseInWorld(context).translation()
+    leg = np.linalg.norm(hip - ankle)
+    assert X.translation()[2] == pytest.approx(straight.translation()[2] + leg * (1 - math.cos(a)))
 
 
 def test_joint_signs(setup):
@@ -280,12 +285,12 @@ def test_standing_configuration_default(setup):
     np.testing.assert_allclose(q[model.posture_q_indices], model.nominal_posture, atol=1e-12)
     X_WP = model.pelvis_body.EvalPoseInWorld(context)
     assert X_WP.rotation().IsNearlyIdentity(1e-12)
-    # Pelvis height: legs of 2 x 0.40 m bent by a = 0.64 rad plus ankle and hip offsets.
-    assert 0.75 <= X_WP.translation()[2] <= 0.82
+    # Pelvis height: legs of 2 x 0.44 m bent by a = 0.70 rad plus ankle and hip offsets.
+    assert 0.78 <= X_WP.translation()[2] <= 0.84
     com = com_position(plant, context, model)
     assert abs(com[0]) < 0.03 and abs(com[1]) < 1e-9  # over the support polygon centre
     h = com_height_standing(plant, model)
-    assert h == pytest.approx(com[2]) and 0.79 <= h <= 0.81  # the walking delta_z_vrp = 0.80 m
+    assert h == pytest.approx(com[2]) and 0.82 <= h <= 0.84  # the walking delta_z_vrp
 
 
 def test_standing_configuration_moved_and_turned(setup):

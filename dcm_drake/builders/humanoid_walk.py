@@ -25,8 +25,10 @@ from dcm_drake.core.dcm_trajectory import check_generator_for_plan
 from dcm_drake.core.footstep_plan import FootstepPlan
 from dcm_drake.core.force_mapping import QpWeights, TaskGains
 from dcm_drake.core.preview import DEFAULT_PREVIEW
+from dcm_drake.core.terrain import Terrain
 from dcm_drake.errors import InvalidInputError, require_positive
 from dcm_drake.robot_config import RobotConfig, load_robot_config
+from dcm_drake.builders.terrain import add_terrain
 from dcm_drake.robot_model import RobotModel, add_ground, add_robot, standing_configuration_ik
 from dcm_drake.systems.centroidal_state_estimator import CentroidalStateEstimator
 from dcm_drake.systems.contact_force_sensor import ContactForceSensor
@@ -53,6 +55,7 @@ class WalkSettings:
     start_time: float = 0.5  # stand before the initial transfer starts
     mu: float | None = None  # foot-ground friction (simulated and assumed); None: the robot config's
     swing_clearance: float = 0.06
+    swing_horizontal_delay: float = 0.1  # fraction of the swing at each end without horizontal motion
     weights: QpWeights = field(default_factory=QpWeights)
     gains: TaskGains = field(default_factory=TaskGains)
     solver: str = "osqp"
@@ -85,6 +88,7 @@ class HumanoidWalk:
     systems: dict = field(default_factory=dict)
     logs: dict[str, VectorLogSink] = field(default_factory=dict)
     meshcat: Meshcat | None = None
+    terrain: Terrain | None = None
 
     def log(self, root_context, name: str):
         """``(times, data (m, n))`` of log ``name``."""
@@ -106,10 +110,10 @@ def initial_standing_configuration(plant, model, plan: FootstepPlan) -> np.ndarr
 
 def build_humanoid_walk(plan: FootstepPlan, robot: RobotConfig | None = None,
                         settings: WalkSettings = WalkSettings(), *, meshcat: Meshcat | None = None,
-                        terrain=None, pushes=()) -> HumanoidWalk:
-    """The walking diagram for ``plan``. ``terrain(plant, scene_graph)``, if given, adds
-    collision and visual geometry of the ground instead of the flat ground box;
-    ``pushes`` (:class:`~dcm_drake.systems.pushes.Push`) act on the torso."""
+                        terrain: Terrain | None = None, pushes=()) -> HumanoidWalk:
+    """The walking diagram for ``plan`` on flat ground, or on ``terrain`` (its boxes as
+    collision and visual geometry; the swing feet clear them). ``pushes``
+    (:class:`~dcm_drake.systems.pushes.Push`) act on the torso."""
     robot = load_robot_config() if robot is None else robot
     s = settings
     builder = DiagramBuilder()
@@ -120,7 +124,7 @@ def build_humanoid_walk(plan: FootstepPlan, robot: RobotConfig | None = None,
     if terrain is None:
         add_ground(plant, scene_graph, robot, instance, mu=s.mu)
     else:
-        terrain(plant, scene_graph)
+        add_terrain(plant, scene_graph, terrain, robot, instance, mu=s.mu)
     plant.Finalize()
     model = RobotModel.build(plant, robot, instance)
     control_plant = MultibodyPlant(0.0)
@@ -148,7 +152,8 @@ def build_humanoid_walk(plan: FootstepPlan, robot: RobotConfig | None = None,
     estimator = builder.AddNamedSystem("centroidal_state_estimator",
                                        CentroidalStateEstimator(control_plant, control_instance, b))
     controller = builder.AddNamedSystem("dcm_controller", DcmController(s.k_xi, dz, mass, s.g))
-    swing = builder.AddNamedSystem("swing_foot_trajectory", SwingFootTrajectory(s.swing_clearance))
+    swing = builder.AddNamedSystem("swing_foot_trajectory", SwingFootTrajectory(
+        s.swing_clearance, s.swing_horizontal_delay, terrain, plan.foot.length))
     qp = builder.AddNamedSystem("force_mapping_qp", ForceMappingQP(
         control_plant, control_model, plan.foot, period=s.control_period, weights=s.weights, gains=s.gains,
         mu=s.mu, solver=s.solver))
@@ -191,6 +196,7 @@ def build_humanoid_walk(plan: FootstepPlan, robot: RobotConfig | None = None,
                        ("contact_forces_planned", qp.GetOutputPort("contact_forces_planned")),
                        ("foot_forces", sensor.GetOutputPort("foot_forces")),
                        ("non_foot_contacts", sensor.GetOutputPort("non_foot_contacts")),
+                       ("swing_position_desired", swing.GetOutputPort("swing_position_desired")),
                        ("state", state)):
         logs[name] = LogVectorOutput(port, builder, s.log_period)
         logs[name].set_name(f"log_{name}")
@@ -215,4 +221,4 @@ def build_humanoid_walk(plan: FootstepPlan, robot: RobotConfig | None = None,
     systems = dict(source=source, state_machine=sm, generator=gen, estimator=estimator, controller=controller,
                    swing=swing, qp=qp, sensor=sensor, scene_graph=scene_graph)
     return HumanoidWalk(diagram, plan, s, plant, model, control_plant, control_model, q0, dz, mass, systems, logs,
-                        meshcat)
+                        meshcat, terrain)

@@ -7,8 +7,10 @@ With ``u = (t - t_liftoff) / duration`` in [0, 1]:
   the middle part ``[delay, 1 - delay]`` of the swing (the foot first lifts, then
   travels, then sets down: it clears tread edges when stepping up or down);
 * height ``z(u) = z0 + (z1 - z0) s(u) + h * 64 u^3 (1 - u)^3`` with
-  ``h = clearance + |z1 - z0| / 2``, so that the apex lies ``clearance`` above the
-  higher foothold (``64 u^3 (1-u)^3`` peaks at 1 for ``u = 1/2``).
+  ``h = max(z0, z1, z_obstacle) + clearance - (z0 + z1) / 2``, so that the apex lies
+  ``clearance`` above the higher foothold and above ``obstacle_height``, the highest
+  ground the foot passes over (e.g. the tread of the stance foot on stairs)
+  (``64 u^3 (1-u)^3`` peaks at 1 for ``u = 1/2``).
 
 All pieces have zero first and second derivatives at liftoff and touchdown.
 """
@@ -65,6 +67,7 @@ class SwingTrajectory:
     duration: float
     clearance: float = 0.08
     horizontal_delay: float = 0.1
+    obstacle_height: float = -math.inf
 
     def __post_init__(self):
         object.__setattr__(self, "start", np.asarray(self.start, dtype=float).reshape(3))
@@ -81,7 +84,8 @@ class SwingTrajectory:
 
     @property
     def apex_offset(self) -> float:
-        return self.clearance + 0.5 * abs(self.end[2] - self.start[2])
+        top = max(self.start[2], self.end[2], self.obstacle_height)
+        return top + self.clearance - 0.5 * (self.start[2] + self.end[2])
 
     def evaluate(self, t: float) -> SwingSample:
         T = self.duration

@@ -61,6 +61,8 @@ class FallMonitor:
         self.cause = None
 
     def ground_height(self, xy) -> float:
+        if self.walk.terrain is not None:
+            return self.walk.terrain.height(*xy)
         feet = [self.walk.plan.initial_left, self.walk.plan.initial_right, *self.walk.plan.steps]
         d = [np.linalg.norm(f.position[:2] - xy) for f in feet]
         return float(feet[int(np.argmin(d))].position[2])

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem, ValueProducer
 
@@ -34,12 +35,17 @@ class SwingFootTrajectory(LeafSystem):
     (the current plan's foothold, so an adjusted step is followed at once) over the
     single-support duration: :class:`~dcm_drake.core.swing_trajectory.SwingTrajectory`
     with apex ``clearance`` above the higher foothold, landing with zero velocity and
-    acceleration, the foot kept flat, yaw interpolated. The trajectory is rebuilt only
-    when ``support`` changes (a Drake cache entry).
+    acceleration, the foot kept flat, yaw interpolated. The apex also clears the highest
+    ground under the path: from ``terrain`` (a :class:`~dcm_drake.core.terrain.Terrain`)
+    when given, otherwise the stance foot's height (the tread it stands on). The
+    trajectory is rebuilt only when ``support`` changes (a Drake cache entry).
     """
 
-    def __init__(self, clearance: float = 0.08, horizontal_delay: float = 0.1):
+    def __init__(self, clearance: float = 0.08, horizontal_delay: float = 0.1, terrain=None,
+                 foot_length: float = 0.22):
         super().__init__()
+        self.terrain = terrain
+        self.foot_margin = 0.5 * float(foot_length) + 0.02
         require_finite("SwingFootTrajectory.clearance", clearance)
         if clearance < 0:
             raise InvalidInputError("SwingFootTrajectory.clearance", "must be >= 0 m", clearance)
@@ -50,6 +56,16 @@ class SwingFootTrajectory(LeafSystem):
             "swing_trajectory", ValueProducer(allocate=lambda: AbstractValue.Make(None), calc=self._calc_trajectory),
             prerequisites_of_calc={self.input_port_ticket(self._support.get_index())})
         self.DeclareAbstractOutputPort("swing_reference", lambda: AbstractValue.Make(None), self._calc_reference)
+        self.DeclareVectorOutputPort("swing_position_desired", 4, self._calc_position)
+
+    def _calc_position(self, context, output):
+        """``[x, y, z, side]`` of the desired swing sole (side +1 left, -1 right; 0 and NaN
+        position when no foot swings), for logs and plots."""
+        ref = self.GetOutputPort("swing_reference").Eval(context)
+        if ref is None:
+            output.SetFromVector([np.nan, np.nan, np.nan, 0.0])
+        else:
+            output.SetFromVector([*ref.sample.position, ref.side.sign])
 
     def _calc_trajectory(self, context, value):
         support: SupportState = self._support.Eval(context)
@@ -58,9 +74,13 @@ class SwingFootTrajectory(LeafSystem):
             return
         start = support.foot(support.swing_side)
         target = support.swing_target
+        if self.terrain is not None:
+            obstacle = self.terrain.max_height_along(start.position, target.position, self.foot_margin)
+        else:
+            obstacle = support.stance_foot.position[2]
         value.set_value((support.swing_side, SwingTrajectory(
             start.position, target.position, start.yaw, target.yaw, support.phase_start, support.phase_duration,
-            self.clearance, self.horizontal_delay)))
+            self.clearance, self.horizontal_delay, obstacle)))
 
     def _calc_reference(self, context, output):
         trajectory = self._trajectory.Eval(context)

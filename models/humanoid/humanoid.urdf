@@ -523,7 +523,7 @@
   <joint name="l_knee" type="revolute">
     <parent link="l_thigh"/>
     <child link="l_shank"/>
-    <origin xyz="0 0 -0.4" rpy="0 0 0"/>
+    <origin xyz="0 0 -0.44" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
     <limit lower="0" upper="2.4" effort="300" velocity="10"/>
     <dynamics damping="0" friction="0"/>
@@ -531,7 +531,7 @@
   <joint name="l_ankle_pitch" type="revolute">
     <parent link="l_shank"/>
     <child link="l_ankle_link"/>
-    <origin xyz="0 0 -0.4" rpy="0 0 0"/>
+    <origin xyz="0 0 -0.44" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
     <limit lower="-1" upper="0.8" effort="150" velocity="10"/>
     <dynamics damping="0" friction="0"/>
@@ -576,7 +576,7 @@
   <joint name="r_knee" type="revolute">
     <parent link="r_thigh"/>
     <child link="r_shank"/>
-    <origin xyz="0 0 -0.4" rpy="0 0 0"/>
+    <origin xyz="0 0 -0.44" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
     <limit lower="0" upper="2.4" effort="300" velocity="10"/>
     <dynamics damping="0" friction="0"/>
@@ -584,7 +584,7 @@
   <joint name="r_ankle_pitch" type="revolute">
     <parent link="r_shank"/>
     <child link="r_ankle_link"/>
-    <origin xyz="0 0 -0.4" rpy="0 0 0"/>
+    <origin xyz="0 0 -0.44" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
     <limit lower="-1" upper="0.8" effort="150" velocity="10"/>
     <dynamics damping="0" friction="0"/>

@@ -72,23 +72,24 @@ posture_joints:
   - r_shoulder_roll
   - r_elbow
 
-# Nominal stance: bent knees with a = 0.64 (hip_pitch = -a, knee = 2a,
+# Nominal stance: bent knees with a = 0.70 (hip_pitch = -a, knee = 2a,
 # ankle_pitch = -a keeps the soles flat), arms slightly away from the body,
-# elbows slightly flexed. The CoM is then 0.80 m above the soles: the walking
-# controller's delta_z_vrp (the paper's 0.8 m, b = 0.2856 s), with room for the
-# legs to reach 0.5 m steps without stretching the knees.
+# elbows slightly flexed. The CoM is then 0.83 m above the soles (the walking
+# controller's delta_z_vrp, b = 0.291 s), with the hips 0.68 m above the ankles:
+# a leg (0.88 m) reaches 0.57 m ahead of its hip, enough for 0.5 m steps without
+# stretching the knee.
 nominal_posture:
   l_hip_yaw: 0.0
   l_hip_roll: 0.0
-  l_hip_pitch: -0.64
-  l_knee: 1.28
-  l_ankle_pitch: -0.64
+  l_hip_pitch: -0.70
+  l_knee: 1.40
+  l_ankle_pitch: -0.70
   l_ankle_roll: 0.0
   r_hip_yaw: 0.0
   r_hip_roll: 0.0
-  r_hip_pitch: -0.64
-  r_knee: 1.28
-  r_ankle_pitch: -0.64
+  r_hip_pitch: -0.70
+  r_knee: 1.40
+  r_ankle_pitch: -0.70
   r_ankle_roll: 0.0
   waist_yaw: 0.0
   l_shoulder_pitch: 0.0

@@ -56,8 +56,8 @@ URDF_PATH = HERE / "humanoid.urdf"
 # ----------------------------------------------------------------------------
 HIP_Y = 0.095  # lateral offset of each hip from the pelvis centre
 HIP_Z = -0.06  # hip point below the pelvis frame
-THIGH = 0.40  # hip -> knee
-SHANK = 0.40  # knee -> ankle
+THIGH = 0.44  # hip -> knee
+SHANK = 0.44  # knee -> ankle
 ANKLE_HEIGHT = 0.08  # ankle above the sole
 FOOT_LENGTH = 0.22
 FOOT_WIDTH = 0.10
