@@ -157,7 +157,7 @@ def gain_study(params: PipScenarioParams, gains, out: Path | None) -> dict:
     for k in gains:
         p = params.replace(k_xi=k)
         run = simulate_pip(p).summary
-        sweeps = run_pip_sweeps(p, jobs=2)
+        sweeps = run_pip_sweeps(p, jobs=2, force_resolution=4.0, push_resolution=0.05)
         rows[str(k)] = {"scenario": {key: run[key] for key in KEYS + ("max_foothold_error", "max_leg_length")},
                         "max_lateral_force_survived_N": sweeps["lateral_force"]["value"],
                         "max_lateral_push_survived_mps": sweeps["lateral_push"]["value"]}
@@ -176,12 +176,16 @@ def main(argv=None) -> int:
     parser.add_argument("--n-steps", type=int, default=24, help="steps in the plan (default 24: 12 s)")
     parser.add_argument("--replan-tolerance", type=float, default=0.01,
                         help="re-plan when the DCM leaves the prediction by this much [m]; inf: once per step")
+    parser.add_argument("--max-step-reach", type=float, default=None,
+                        help="keep adjusted footholds within this distance of the predicted CoM [m] "
+                             "(not in the paper; default: unconstrained)")
     parser.add_argument("--no-sweep", action="store_true", help="skip the robustness sweeps")
     parser.add_argument("--jobs", type=int, default=2, help="processes for the sweeps (default 2)")
     parser.add_argument("--gain-study", type=str, default=None,
                         help="comma-separated gains: scenario + sweeps for each (slow)")
     args = parser.parse_args(argv)
-    params = PipScenarioParams(k_xi=args.k_xi, n_steps=args.n_steps, replan_tolerance=args.replan_tolerance)
+    params = PipScenarioParams(k_xi=args.k_xi, n_steps=args.n_steps, replan_tolerance=args.replan_tolerance,
+                               max_step_reach=args.max_step_reach)
     if args.out:
         args.out.mkdir(parents=True, exist_ok=True)
     if args.gain_study:

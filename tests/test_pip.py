@@ -145,6 +145,21 @@ def test_adjusted_foothold_reproduces_the_plan_from_the_reference(terrain):
     np.testing.assert_allclose(a.position, plan.steps[-1].position, atol=1e-9)
 
 
+def test_limit_reach_pulls_a_far_foothold_back_along_the_ground():
+    hills = load_terrain().height
+    com = np.array([2.0, 0.0, 1.2])
+    far = pip.surface_point(hills, 3.5, 0.8)
+    p, limited = pip.limit_reach(hills, com, far, 1.2)
+    assert limited and np.linalg.norm(p - com) == pytest.approx(1.2, abs=1e-9)
+    assert p[2] == pytest.approx(hills(p[0], p[1]), abs=1e-12)
+    a, b = (far - com)[:2], (p - com)[:2]
+    assert a[0] * b[1] - a[1] * b[0] == pytest.approx(0.0, abs=1e-9)  # same horizontal direction
+    assert a @ b > 0
+    near = pip.surface_point(hills, 2.3, 0.1)
+    q, limited = pip.limit_reach(hills, com, near, 1.2)
+    assert not limited and np.array_equal(q, near)
+
+
 def test_steps_to_recover_counts_the_steps_off_plan_after_the_disturbance():
     t = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0]
     assert pip.steps_to_recover([0.3, 0.3, 0.01, 0.2, 0.04, 0.0], t, 2.5) == 2

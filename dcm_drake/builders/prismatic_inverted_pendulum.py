@@ -149,13 +149,15 @@ class StepAdjusterConfig:
     :mod:`dcm_drake.systems.step_adjuster`): ``replan_tolerance`` [m] (``inf``: once per
     step, as in the paper), ``min_replan_interval`` [s]; ``prediction_accuracy``: the
     prediction's integrator accuracy; ``prediction_period``: update period of the
-    prediction diagram's source and state machine."""
+    prediction diagram's source and state machine; ``max_reach`` (m): keep footholds
+    within this distance of the predicted CoM (None: the paper's unconstrained rule)."""
 
     enabled: bool = True
     replan_tolerance: float = 0.01
     min_replan_interval: float = 0.0
     prediction_accuracy: float = 1e-6
     prediction_period: float = PREDICTION_PERIOD
+    max_reach: float | None = None
 
     def __post_init__(self):
         if not self.replan_tolerance > 0.0:
@@ -166,6 +168,8 @@ class StepAdjusterConfig:
                                     self.min_replan_interval)
         require_positive("StepAdjusterConfig.prediction_accuracy", self.prediction_accuracy)
         require_positive("StepAdjusterConfig.prediction_period", self.prediction_period)
+        if self.max_reach is not None:
+            require_positive("StepAdjusterConfig.max_reach", self.max_reach)
 
 
 # ---- wiring ------------------------------------------------------------------------------------------
@@ -293,7 +297,7 @@ def build_pip_walk(plan: FootstepPlan, height: pip.HeightFunction, config: PipLo
         step_adjuster = builder.AddNamedSystem("step_adjuster", StepAdjuster(
             predictor, height, generator="disc", delta_z_vrp=config.delta_z_vrp, g=config.g,
             n_preview=config.n_preview, period=config.period, replan_tolerance=adjuster.replan_tolerance,
-            min_replan_interval=adjuster.min_replan_interval))
+            min_replan_interval=adjuster.min_replan_interval, max_reach=adjuster.max_reach))
         builder.Connect(loop.plant.GetOutputPort("state"), step_adjuster.GetInputPort("state"))
         builder.Connect(loop.state_machine.GetOutputPort("support"), step_adjuster.GetInputPort("support"))
         builder.Connect(loop.state_machine.GetOutputPort("previewed_steps"),

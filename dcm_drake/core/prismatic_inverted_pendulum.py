@@ -276,6 +276,7 @@ class FootholdAdjustment:
     ideal_ecmp: np.ndarray
     dcm_eos_desired: np.ndarray
     ray_hit: bool
+    reach_limited: bool = False
 
 
 def adjust_foothold(height: HeightFunction, com_ini_est, dcm_ini_est, dcm_eos_desired, t_step: float,
@@ -354,6 +355,37 @@ def desired_end_of_support_dcm(window: PreviewWindow, generator: DcmGenerator, f
                                window.alpha_ds_ini, window.alpha_ht, window.foot, window.t_initial_transfer)
     _, xi_ini, _, _ = centre_recursion(generator, window.as_batch())
     return xi_ini[0, 1].copy()
+
+
+def limit_reach(height: HeightFunction, com, foothold, max_reach: float) -> tuple[np.ndarray, bool]:
+    """Keep a foothold within ``max_reach`` of the CoM (not part of the paper's method).
+
+    If ``foothold`` is farther than ``max_reach`` from ``com``, the foothold is moved
+    along the ground path (straight in x-y, on the surface) from the ground point below
+    the CoM towards it, to the first point at distance ``max_reach`` (bisection).
+    Returns ``(position, limited)``.
+    """
+    require_positive("limit_reach.max_reach", max_reach)
+    com = np.asarray(com, float)
+    foothold = np.asarray(foothold, float)
+    if float(np.linalg.norm(foothold - com)) <= max_reach:
+        return foothold, False
+    start = surface_point(height, com[0], com[1])
+
+    def point(s: float) -> np.ndarray:
+        xy = (1.0 - s) * start[:2] + s * foothold[:2]
+        return surface_point(height, xy[0], xy[1])
+
+    if float(np.linalg.norm(start - com)) >= max_reach:
+        return start, True
+    lo, hi = 0.0, 1.0
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        if float(np.linalg.norm(point(mid) - com)) <= max_reach:
+            lo = mid
+        else:
+            hi = mid
+    return point(lo), True
 
 
 # ---- evaluation helpers ---------------------------------------------------------------------

@@ -65,7 +65,8 @@ class PipScenarioParams:
     of ``vertical_push_mps`` along ``vertical_push_direction`` at ``vertical_push_time``.
     Step adjustment: ``step_adjustment`` (the flag), ``replan_tolerance`` (m; ``inf``:
     once per step as in the paper), ``min_replan_interval`` (s),
-    ``prediction_accuracy``. Evaluation: ``min_clearance`` / ``max_leg_length`` (m, the
+    ``prediction_accuracy``, ``max_step_reach`` (m; None: the paper's unconstrained
+    adjustment; else footholds are kept within this distance of the predicted CoM). Evaluation: ``min_clearance`` / ``max_leg_length`` (m, the
     fall check), ``recovery_tolerance`` (m), ``t_settle`` (s simulated after the last
     step, standing on both feet; a fall then also counts).
     """
@@ -95,6 +96,7 @@ class PipScenarioParams:
     replan_tolerance: float = 0.01
     min_replan_interval: float = 0.0
     prediction_accuracy: float = 1e-6
+    max_step_reach: float | None = None
     min_clearance: float = 0.3
     max_leg_length: float = 1.3
     recovery_tolerance: float = 0.05
@@ -111,6 +113,8 @@ class PipScenarioParams:
         for name in ("step_width", "force_N", "lateral_push_mps", "vertical_push_mps", "lateral_push_time",
                      "vertical_push_time", "min_replan_interval", "t_settle"):
             require_finite(f"PipScenarioParams.{name}", getattr(self, name))
+        if self.max_step_reach is not None:
+            require_positive("PipScenarioParams.max_step_reach", self.max_step_reach)
         if not self.replan_tolerance > 0.0:  # inf allowed: once per step
             raise InvalidInputError("PipScenarioParams.replan_tolerance", "must be > 0 m (inf: once per step)",
                                     self.replan_tolerance)
@@ -153,7 +157,7 @@ class PipScenarioParams:
 
     def adjuster_config(self) -> StepAdjusterConfig:
         return StepAdjusterConfig(self.step_adjustment, self.replan_tolerance, self.min_replan_interval,
-                                  self.prediction_accuracy)
+                                  self.prediction_accuracy, max_reach=self.max_step_reach)
 
     def force_windows(self) -> tuple[ForceWindow, ...]:
         if self.force_N == 0.0:

@@ -32,6 +32,7 @@ prediction runs in a fresh context of the prediction diagram every time.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time as _time
 from dataclasses import dataclass
@@ -205,13 +206,15 @@ class StepAdjuster(LeafSystem):
     ``height``: the ground surface ``h(x, y)``; ``generator``: the DCM generator the
     main loop uses (``xi_eos,2,d`` comes from its recursion); ``period``: the update
     period (that of the state machine); see the module docstring for the re-planning
-    rule.
+    rule. ``max_reach`` (m, default None: the paper's unconstrained adjustment) pulls a
+    foothold farther than that from ``x_ini,2,est`` back along the ground
+    (:func:`~dcm_drake.core.prismatic_inverted_pendulum.limit_reach`).
     """
 
     def __init__(self, predictor: TransitionPredictor, height: pip.HeightFunction, *, generator: str = "disc",
                  delta_z_vrp: float = 0.8, g: float = GRAVITY, n_preview: int | None = DEFAULT_PREVIEW,
                  period: float = 1e-3, replan_tolerance: float = 0.01, min_replan_interval: float = 0.0,
-                 guard_ticks: int = 2):
+                 guard_ticks: int = 2, max_reach: float | None = None):
         super().__init__()
         check_preview(n_preview)
         self.predictor = predictor
@@ -235,6 +238,9 @@ class StepAdjuster(LeafSystem):
                                     "must be an integer >= 2 (source and state machine each need a tick)",
                                     guard_ticks)
         self.guard = guard_ticks * self.period - 1e-9
+        if max_reach is not None:
+            require_positive("StepAdjuster.max_reach", max_reach)
+        self.max_reach = max_reach
 
         self._state_port = self.DeclareVectorInputPort("state", 6)
         self._support = self.DeclareAbstractInputPort("support", AbstractValue.Make(None))
@@ -304,6 +310,14 @@ class StepAdjuster(LeafSystem):
     def plan_foothold(self, plan: FootstepPlan, k: int, com_est, dcm_est,
                       support: SupportState | None = None) -> pip.FootholdAdjustment:
         """The adjusted landing point of step ``k`` (1-based) from the predicted switch state."""
+        adjustment = self._ideal_foothold(plan, k, com_est, dcm_est, support)
+        if self.max_reach is None:
+            return adjustment
+        position, limited = pip.limit_reach(self.height, com_est, adjustment.position, self.max_reach)
+        return dataclasses.replace(adjustment, position=position, reach_limited=limited)
+
+    def _ideal_foothold(self, plan: FootstepPlan, k: int, com_est, dcm_est,
+                        support: SupportState | None) -> pip.FootholdAdjustment:
         if k == plan.n_steps:
             # The last step: the robot then stands on both feet (Section IV-D).
             stance = plan.foot_sequence()[k - 1].position if support is None else support.stance_foot.position
