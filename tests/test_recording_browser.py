@@ -24,6 +24,11 @@ FPS = 64.0  # Meshcat.StartRecording's default frames per second
 PELVIS = "/drake/illustration/humanoid/pelvis"
 
 
+def _robot_path(result) -> str:
+    plant = result.walk.plant
+    return f"/drake/illustration/{plant.GetModelInstanceName(result.walk.model.instance)}"
+
+
 def _unavailable(message: str):
     if os.environ.get("CI"):
         pytest.fail(f"{message}: the browser test is required under CI (.ci/run installs Debian's chromium "
@@ -55,10 +60,11 @@ def recorded(tmp_path_factory):
     try:
         inspection = inspect_recording(html, positions_of=(PELVIS, PATHS["dcm"], PATHS["dcm_desired"]),
                                        times=probe_times, screenshot=folder / "walk.png",
-                                       hide_paths=("/drake/illustration", PREFIX))
+                                       hide_paths=(_robot_path(result), PREFIX))
     except BrowserUnavailable as e:
         _unavailable(str(e))
-    print(f"\nrecording: {html}\nscreenshot: {inspection.screenshot}")
+    print(f"\nrecording: {html}\nscreenshot: {inspection.screenshot}\nload {inspection.load_seconds:.1f} s, "
+          f"pixel std {inspection.pixel_std:.3f}, changed when hidden {inspection.hidden_changes}")
     return result, inspection, t_end, probe_times
 
 
@@ -71,11 +77,11 @@ def test_page_loads_without_errors(recorded):
 def test_robot_links_are_in_the_scene(recorded):
     result, inspection, _, _ = recorded
     plant, instance = result.walk.plant, result.walk.model.instance
-    name = plant.GetModelInstanceName(instance)
     links = [plant.get_body(i).name() for i in plant.GetBodyIndices(instance)
              if plant.GetVisualGeometriesForBody(plant.get_body(i))]
     assert len(links) >= 10
-    missing = [link for link in links if not inspection.has_path(f"/drake/illustration/{name}/{link}")]
+    assert PELVIS.startswith(_robot_path(result) + "/")
+    missing = [link for link in links if not inspection.has_path(f"{_robot_path(result)}/{link}")]
     assert missing == []
     assert any(p.startswith("/drake/contact_forces/") for p in inspection.scene_paths)
 
@@ -112,12 +118,12 @@ def test_robot_and_dcm_marker_move_as_logged(recorded):
 
 
 def test_screenshot_shows_robot_and_markers(recorded):
-    _, inspection, _, _ = recorded
+    result, inspection, _, _ = recorded
     assert inspection.screenshot is not None and inspection.screenshot.stat().st_size > 10_000
     assert inspection.pixel_std > 0.02  # not a blank page
     # Hiding the robot, then the markers, changes the picture: both were drawn.
-    assert inspection.hidden_changes["/drake/illustration"] > 0.01
-    assert inspection.hidden_changes[PREFIX] > 2e-4
+    assert inspection.hidden_changes[_robot_path(result)] > 0.005  # about 2 % measured
+    assert inspection.hidden_changes[PREFIX] > 5e-4  # about 0.25 % measured
 
 
 def test_walk_markers_alone_create_objects_once_and_reuse_the_trail():
