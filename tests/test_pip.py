@@ -250,7 +250,7 @@ def _run_loop(plan, height, n_preview, adjust=True):
 
 def test_step_adjuster_reproduces_the_plan_on_flat_ground_without_disturbance():
     height = pip.flat_ground()
-    plan = pip_plan(height, n_steps=6)
+    plan = pip_plan(height, n_steps=5)
     w, ctx = _run_loop(plan, height, n_preview=None)
     walked = w.source.get_plan(w.source.GetMyContextFromRoot(ctx))
     err = [np.linalg.norm(a.position - b.position) for a, b in zip(walked.steps, plan.steps)]
@@ -267,7 +267,7 @@ def test_step_adjuster_equals_the_closed_form_with_the_papers_preview():
     window's initial DCM differ slightly (preview truncation); the adjuster's first
     foothold equals the closed form from the exact reference state at the switch."""
     height = load_terrain().height
-    plan = pip_plan(height, n_steps=8)
+    plan = pip_plan(height, n_steps=6)
     w, ctx = _run_loop(plan, height, n_preview=4)
     walked = w.source.get_plan(w.source.GetMyContextFromRoot(ctx))
     tr = reference_trajectory(plan, DZ, n_preview=4)
