@@ -1,18 +1,19 @@
 """Swing-foot trajectories: liftoff to touchdown, flat foot, zero velocity and
-acceleration at both ends, an apex height above the higher of the two footholds.
+acceleration at both ends, lifted above the highest ground the foot passes over.
 
-With ``u = (t - t_liftoff) / duration`` in [0, 1]:
+With ``u = (t - t_liftoff) / duration`` in [0, 1] the foot is *lifted, carried and
+set down* with overlapping minimum-jerk blends ``s(u) = 10u^3 - 15u^4 + 6u^5``:
 
-* horizontal position and yaw follow the quintic ``s(u) = 10u^3 - 15u^4 + 6u^5`` over
-  the middle part ``[delay, 1 - delay]`` of the swing (the foot first lifts, then
-  travels, then sets down: it clears tread edges when stepping up or down);
-* height ``z(u) = z0 + (z1 - z0) s(u) + h * 64 u^3 (1 - u)^3`` with
-  ``h = max(z0, z1, z_obstacle) + clearance - (z0 + z1) / 2``, so that the apex lies
-  ``clearance`` above the higher foothold and above ``obstacle_height``, the highest
-  ground the foot passes over (e.g. the tread of the stance foot on stairs)
-  (``64 u^3 (1-u)^3`` peaks at 1 for ``u = 1/2``).
+* height: from ``z0`` up to ``z_top = max(z0, z1, obstacle_height) + clearance`` over
+  ``u in [0, lift]``, held, then down to ``z1`` over ``[1 - lift, 1]``;
+* horizontal position and yaw: over ``[horizontal_delay, 1 - horizontal_delay]``.
 
-All pieces have zero first and second derivatives at liftoff and touchdown.
+With the defaults (``lift = 0.4``, ``horizontal_delay = 0.1``) the foot is at 85 % of
+its lift when it has travelled 7 % of the way, so a toe a few centimetres from a
+riser clears the tread edge; ``obstacle_height`` is the highest ground under the path
+(e.g. the tread of the stance foot on stairs). Every blend has zero first and second
+derivatives at its ends, so the foot leaves and lands with zero velocity and
+acceleration.
 """
 
 from __future__ import annotations
@@ -36,15 +37,6 @@ def quintic(u: float) -> tuple[float, float, float]:
             60 * u - 180 * u2 + 120 * u3)
 
 
-def bump(u: float) -> tuple[float, float, float]:
-    """``64 u^3 (1-u)^3`` and its derivatives (0 outside [0, 1])."""
-    if u <= 0.0 or u >= 1.0:
-        return 0.0, 0.0, 0.0
-    a, b = u, 1.0 - u
-    return (64 * a**3 * b**3, 64 * (3 * a**2 * b**3 - 3 * a**3 * b**2),
-            64 * (6 * a * b**3 - 18 * a**2 * b**2 + 6 * a**3 * b))
-
-
 @dataclass(frozen=True)
 class SwingSample:
     position: np.ndarray
@@ -65,9 +57,10 @@ class SwingTrajectory:
     end_yaw: float
     t_liftoff: float
     duration: float
-    clearance: float = 0.08
+    clearance: float = 0.06
     horizontal_delay: float = 0.1
     obstacle_height: float = -math.inf
+    lift: float = 0.4
 
     def __post_init__(self):
         object.__setattr__(self, "start", np.asarray(self.start, dtype=float).reshape(3))
@@ -81,27 +74,31 @@ class SwingTrajectory:
         if not 0.0 <= self.horizontal_delay < 0.5:
             raise InvalidInputError("SwingTrajectory.horizontal_delay", "must lie in [0, 0.5)",
                                     self.horizontal_delay)
+        if not 0.0 < self.lift <= 0.5:
+            raise InvalidInputError("SwingTrajectory.lift", "must lie in (0, 0.5]", self.lift)
 
     @property
-    def apex_offset(self) -> float:
-        top = max(self.start[2], self.end[2], self.obstacle_height)
-        return top + self.clearance - 0.5 * (self.start[2] + self.end[2])
+    def top(self) -> float:
+        """Height of the sole while it is carried."""
+        return max(self.start[2], self.end[2], self.obstacle_height) + self.clearance
 
     def evaluate(self, t: float) -> SwingSample:
         T = self.duration
         u = (t - self.t_liftoff) / T
-        d = self.horizontal_delay
+        d, lift = self.horizontal_delay, self.lift
         span = 1.0 - 2.0 * d
         s, ds, dds = quintic((u - d) / span)
         ds, dds = ds / (span * T), dds / (span * T) ** 2
-        sz, dsz, ddsz = quintic(u)
-        bz, dbz, ddbz = bump(u)
-        dsz, ddsz, dbz, ddbz = dsz / T, ddsz / T**2, dbz / T, ddbz / T**2
+        up, dup, ddup = quintic(u / lift)
+        down, ddown, dddown = quintic((u - (1.0 - lift)) / lift)
+        top = self.top
+        rise, fall = top - self.start[2], top - self.end[2]
+        z = self.start[2] + rise * up - fall * down
+        dz = (rise * dup - fall * ddown) / (lift * T)
+        ddz = (rise * ddup - fall * dddown) / (lift * T) ** 2
         delta = self.end - self.start
-        h = self.apex_offset
-        position = np.array([self.start[0] + delta[0] * s, self.start[1] + delta[1] * s,
-                             self.start[2] + delta[2] * sz + h * bz])
-        velocity = np.array([delta[0] * ds, delta[1] * ds, delta[2] * dsz + h * dbz])
-        acceleration = np.array([delta[0] * dds, delta[1] * dds, delta[2] * ddsz + h * ddbz])
+        position = np.array([self.start[0] + delta[0] * s, self.start[1] + delta[1] * s, z])
+        velocity = np.array([delta[0] * ds, delta[1] * ds, dz])
+        acceleration = np.array([delta[0] * dds, delta[1] * dds, ddz])
         dyaw = math.remainder(self.end_yaw - self.start_yaw, 2 * math.pi)
         return SwingSample(position, velocity, acceleration, self.start_yaw + dyaw * s, dyaw * ds, dyaw * dds)

@@ -34,14 +34,14 @@ class SwingFootTrajectory(LeafSystem):
     In ``SS_k`` the swing sole moves from where it stood to ``support.swing_target``
     (the current plan's foothold, so an adjusted step is followed at once) over the
     single-support duration: :class:`~dcm_drake.core.swing_trajectory.SwingTrajectory`
-    with apex ``clearance`` above the higher foothold, landing with zero velocity and
-    acceleration, the foot kept flat, yaw interpolated. The apex also clears the highest
-    ground under the path: from ``terrain`` (a :class:`~dcm_drake.core.terrain.Terrain`)
+    (lifted ``clearance`` above the higher foothold, carried, set down with zero velocity
+    and acceleration, the foot kept flat, yaw interpolated). It is also lifted above the
+    highest ground under the path: from ``terrain`` (a :class:`~dcm_drake.core.terrain.Terrain`)
     when given, otherwise the stance foot's height (the tread it stands on). The
     trajectory is rebuilt only when ``support`` changes (a Drake cache entry).
     """
 
-    def __init__(self, clearance: float = 0.08, horizontal_delay: float = 0.1, terrain=None,
+    def __init__(self, clearance: float = 0.06, horizontal_delay: float = 0.1, terrain=None,
                  foot_length: float = 0.22):
         super().__init__()
         self.terrain = terrain
