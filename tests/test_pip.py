@@ -304,6 +304,28 @@ def test_invalid_parameters_are_rejected_before_simulating():
     PipScenarioParams(replan_tolerance=math.inf)  # once per step: allowed
 
 
+def test_meshcat_recording_is_a_self_contained_page(tmp_path):
+    import base64
+    import re
+
+    from dcm_drake.visualization.pip_meshcat import record_pip_html
+
+    run = simulate_pip(PipScenarioParams(n_steps=2, force_window=(0.2, 0.6), lateral_push_time=0.3,
+                                         vertical_push_time=0.7, lateral_push_mps=0.2, vertical_push_mps=0.2,
+                                         force_N=20.0, t_settle=0.1))
+    assert not run.summary["fell"]
+    path = record_pip_html(run, tmp_path / "pip.html", fps=20)
+    html = path.read_text()
+    assert "http://" not in html.split("<script")[0] and "src=\"http" not in html  # nothing to download
+    paths = set()
+    for blob in re.findall(r"octet-binary;base64,([A-Za-z0-9+/=]+)", html):
+        paths |= {m.decode() for m in re.findall(rb"/[a-z_]+(?:/[a-z_0-9]+)*", base64.b64decode(blob))}
+    for p in ("/terrain", "/pip/mass", "/pip/stance_leg/scale", "/pip/swing_leg/scale", "/footholds/planned/0",
+              "/footholds/adjusted/1", "/markers/dcm", "/markers/vrp", "/disturbance/force_0",
+              "/disturbance/push_0", "/disturbance/push_1"):
+        assert p in paths, p
+
+
 # ---- scenario acceptance -----------------------------------------------------------------------
 def _accept(s):
     assert not s["fell"], s

@@ -54,6 +54,7 @@ def record_pip_html(run, path: str | Path, *, fps: float = 30.0) -> Path:
     meshcat = Meshcat()
     meshcat.Delete()
     meshcat.SetProperty("/Grid", "visible", False)
+    meshcat.SetProperty("/Axes", "visible", False)
     params = run.params
     dz = params.delta_z_vrp
 
@@ -120,6 +121,10 @@ def record_pip_html(run, path: str | Path, *, fps: float = 30.0) -> Path:
             meshcat.SetTransform(f"/pip/{name}", RigidTransform(_rotation_z_to(v), foot), t)
             meshcat.SetProperty(f"/pip/{name}/scale", "scale", [1.0, 1.0, L], t)
 
+    ends = np.array([f.position for f in run.planned.steps])
+    centre = 0.5 * (ends.min(axis=0) + ends.max(axis=0))
+    span = float(np.ptp(ends[:, 0])) + 1.0
+    meshcat.SetCameraPose(centre + np.array([-0.15 * span, -0.75 * span, 0.35 * span]), centre + [0, 0, 0.4])
     meshcat.StartRecording(frames_per_second=fps, set_visualizations_while_recording=False)
     n_steps = run.planned.n_steps
     for t in frames:
