@@ -520,15 +520,16 @@ def standing_configuration_ik(plant: MultibodyPlant, model: RobotModel,
                               X_W_left_sole: RigidTransform, X_W_right_sole: RigidTransform,
                               *, q_guess: np.ndarray | None = None, pelvis_upright: bool = True,
                               posture_weight: float = 1.0, com_weight: float = 100.0,
-                              tolerance: float = 1e-9) -> np.ndarray:
+                              com_height: float | None = None, tolerance: float = 1e-9) -> np.ndarray:
     """Whole-plant ``q`` with the sole frames at arbitrary world poses (e.g. feet on stairs).
 
     Solves an ``InverseKinematics`` program: sole poses as equality constraints,
     joint limits, the pelvis upright (z axis vertical, yaw the mean of the feet
     yaws; a constraint if ``pelvis_upright`` else a cost), the robot's CoM
     horizontally at the midpoint of the sole centres (weighted cost) and the
-    posture joints near their nominal angles (weighted cost); then polishes the
-    sole poses by Gauss-Newton. Raises :class:`InvalidInputError` if the solver
+    posture joints near their nominal angles (weighted cost) and, if ``com_height`` is
+    given, the CoM that high above the midpoint of the sole centres (a constraint);
+    then polishes the sole poses by Gauss-Newton (the CoM height holds to ~1e-6 m). Raises :class:`InvalidInputError` if the solver
     fails or the sole error stays above ``tolerance`` (e.g. feet out of reach).
     """
     from pydrake.multibody.inverse_kinematics import ComPositionConstraint, InverseKinematics
@@ -563,6 +564,9 @@ def standing_configuration_ik(plant: MultibodyPlant, model: RobotModel,
     prog.AddConstraint(com, np.concatenate([q, r]))
     mid = 0.5 * (X_W_left_sole.translation() + X_W_right_sole.translation())
     prog.AddQuadraticErrorCost(com_weight * np.eye(2), mid[:2], r[:2])
+    if com_height is not None:
+        require_finite("com_height", com_height)
+        prog.AddBoundingBoxConstraint(mid[2] + com_height, mid[2] + com_height, r[2])
     W = posture_weight * np.eye(len(model.posture_q_indices))
     prog.AddQuadraticErrorCost(W, model.nominal_posture, q[model.posture_q_indices])
 

@@ -94,11 +94,17 @@ def test_swing_clears_tread_edges_up_and_down():
     down = SwingTrajectory([0.0, -0.1, 0.36], [0.60, -0.1, 0.12], 0, 0, 0.0, 0.6, clearance=0.05,
                            obstacle_height=0.24)
     assert lowest_clearance(down, [(0.15, 0.45, 0.24)]) >= 0.02
+    # The end of Fig. 17: from a 0.15 tread over the 0.18 tread ([0.15, 0.45]) to the floor.
+    last = SwingTrajectory([0.0, -0.1, 0.15], [0.60, -0.1, 0.0], 0, 0, 0.0, 0.6, clearance=0.05,
+                           obstacle_height=0.18)
+    assert lowest_clearance(last, [(0.15, 0.45, 0.18)]) >= 0.02
 
 
 def test_swing_trajectory_rejects_bad_parameters():
     with pytest.raises(InvalidInputError, match="duration"):
         SwingTrajectory([0, 0, 0], [0.3, 0, 0], 0, 0, 0, 0.0)
+    with pytest.raises(InvalidInputError, match="travel_start"):
+        SwingTrajectory([0, 0, 0], [0.3, 0, 0], 0, 0, 0, 0.5, travel_start=0.9)
     with pytest.raises(InvalidInputError, match="clearance"):
         SwingTrajectory([0, 0, 0], [0.3, 0, 0], 0, 0, 0, 0.5, clearance=-0.1)
     with pytest.raises(InvalidInputError, match="start"):

@@ -38,6 +38,7 @@ from dcm_drake.systems.footstep_source import FootstepSource
 from dcm_drake.systems.force_mapping_qp import ForceMappingQP
 from dcm_drake.systems.pushes import PushSource
 from dcm_drake.systems.swing_foot import SwingFootTrajectory
+from dcm_drake.systems.toe_off import ToeOffEcmpProjection, ToeOffSwitch
 from dcm_drake.systems.walking_state_machine import WalkingStateMachine
 
 
@@ -47,7 +48,8 @@ class WalkSettings:
 
     generator: str = "cds"
     k_xi: float = 4.0
-    delta_z_vrp: float | None = None  # None: the CoM height of the initial standing pose
+    delta_z_vrp: float | None = None  # None: the CoM height of the nominal standing pose; else the
+    # robot starts standing with its CoM this high (the DCM at rest, CoM = DCM)
     g: float = GRAVITY
     n_preview: int | None = DEFAULT_PREVIEW
     control_period: float = 1e-3
@@ -55,11 +57,13 @@ class WalkSettings:
     start_time: float = 0.5  # stand before the initial transfer starts
     mu: float | None = None  # foot-ground friction (simulated and assumed); None: the robot config's
     swing_clearance: float = 0.06
-    swing_horizontal_delay: float = 0.1  # fraction of the swing at each end without horizontal motion
+    swing_travel: tuple[float, float] = (0.15, 0.80)  # fractions of the swing that carry the foot forward
     weights: QpWeights = field(default_factory=QpWeights)
     gains: TaskGains = field(default_factory=TaskGains)
     solver: str = "osqp"
     log_period: float = 1e-3
+    toe_off: bool = False  # the rear foot may rotate about its toe edge in double support (IV-B)
+    toe_off_knee_threshold: float = 0.35  # [rad] toe-off also starts when the rear knee is this straight
 
     def __post_init__(self):
         require_positive("WalkSettings.k_xi", self.k_xi)
@@ -101,11 +105,12 @@ class HumanoidWalk:
         self.plant.SetVelocities(plant_context, self.model.instance, np.zeros(self.model.nv))
 
 
-def initial_standing_configuration(plant, model, plan: FootstepPlan) -> np.ndarray:
-    """Both soles flat on the plan's initial footholds, CoM above their midpoint."""
+def initial_standing_configuration(plant, model, plan: FootstepPlan, com_height: float | None = None) -> np.ndarray:
+    """Both soles flat on the plan's initial footholds, CoM above their midpoint (at
+    ``com_height`` above it, if given; otherwise as the nominal posture puts it)."""
     poses = [RigidTransform(RotationMatrix.MakeZRotation(f.yaw), f.position)
              for f in (plan.initial_left, plan.initial_right)]
-    return standing_configuration_ik(plant, model, *poses)
+    return standing_configuration_ik(plant, model, *poses, com_height=com_height)
 
 
 def build_humanoid_walk(plan: FootstepPlan, robot: RobotConfig | None = None,
@@ -132,7 +137,7 @@ def build_humanoid_walk(plan: FootstepPlan, robot: RobotConfig | None = None,
     control_plant.Finalize()
     control_model = RobotModel.build(control_plant, robot, control_instance)
 
-    q0 = initial_standing_configuration(control_plant, control_model, plan)
+    q0 = initial_standing_configuration(control_plant, control_model, plan, s.delta_z_vrp)
     context = control_plant.CreateDefaultContext()
     control_plant.SetPositions(context, q0)
     mass = control_plant.CalcTotalMass(context)
@@ -153,7 +158,7 @@ def build_humanoid_walk(plan: FootstepPlan, robot: RobotConfig | None = None,
                                        CentroidalStateEstimator(control_plant, control_instance, b))
     controller = builder.AddNamedSystem("dcm_controller", DcmController(s.k_xi, dz, mass, s.g))
     swing = builder.AddNamedSystem("swing_foot_trajectory", SwingFootTrajectory(
-        s.swing_clearance, s.swing_horizontal_delay, terrain, plan.foot.length))
+        s.swing_clearance, s.swing_travel, terrain, plan.foot.length))
     qp = builder.AddNamedSystem("force_mapping_qp", ForceMappingQP(
         control_plant, control_model, plan.foot, period=s.control_period, weights=s.weights, gains=s.gains,
         mu=s.mu, solver=s.solver))
@@ -170,7 +175,25 @@ def build_humanoid_walk(plan: FootstepPlan, robot: RobotConfig | None = None,
     builder.Connect(gen.GetOutputPort("dcm_velocity_desired"), controller.GetInputPort("dcm_velocity_desired"))
     builder.Connect(sm.GetOutputPort("support"), swing.GetInputPort("support"))
     builder.Connect(state, qp.GetInputPort("plant_state"))
-    builder.Connect(controller.GetOutputPort("force_external_desired"), qp.GetInputPort("force_external_desired"))
+    if s.toe_off:
+        knees = {1.0: control_model.left_foot.knee_q_index, -1.0: control_model.right_foot.knee_q_index}
+        nx = control_plant.num_positions() + control_plant.num_velocities()
+        toe = builder.AddNamedSystem("toe_off_switch", ToeOffSwitch(
+            plan.foot.length, plan.foot.width, knees, s.control_period, s.toe_off_knee_threshold, n_state=nx))
+        projection = builder.AddNamedSystem("toe_off_ecmp_projection", ToeOffEcmpProjection(
+            plan.foot.length, plan.foot.width, mass, dz, s.g))
+        builder.Connect(sm.GetOutputPort("support"), toe.GetInputPort("support"))
+        builder.Connect(gen.GetOutputPort("ecmp_desired"), toe.GetInputPort("ecmp_desired"))
+        builder.Connect(state, toe.GetInputPort("plant_state"))
+        builder.Connect(controller.GetOutputPort("vrp_command"), projection.GetInputPort("vrp_command"))
+        builder.Connect(estimator.GetOutputPort("com_position"), projection.GetInputPort("com_position"))
+        builder.Connect(sm.GetOutputPort("support"), projection.GetInputPort("support"))
+        builder.Connect(toe.GetOutputPort("toe_off"), projection.GetInputPort("toe_off"))
+        builder.Connect(toe.GetOutputPort("toe_off"), qp.GetInputPort("toe_off"))
+        builder.Connect(projection.GetOutputPort("force_external_desired"), qp.GetInputPort("force_external_desired"))
+    else:
+        builder.Connect(controller.GetOutputPort("force_external_desired"),
+                        qp.GetInputPort("force_external_desired"))
     builder.Connect(gen.GetOutputPort("ecmp_desired"), qp.GetInputPort("ecmp_desired"))
     builder.Connect(estimator.GetOutputPort("com_position"), qp.GetInputPort("com_position"))
     builder.Connect(sm.GetOutputPort("support"), qp.GetInputPort("support"))
@@ -200,6 +223,8 @@ def build_humanoid_walk(plan: FootstepPlan, robot: RobotConfig | None = None,
                        ("state", state)):
         logs[name] = LogVectorOutput(port, builder, s.log_period)
         logs[name].set_name(f"log_{name}")
+    if s.toe_off:
+        logs["toe_off"] = LogVectorOutput(toe.GetOutputPort("toe_off"), builder, s.log_period)
     if meshcat is not None:
         # Meshcat only (AddDefaultVisualization would also publish LCM messages, and
         # draws contact forces at 10 N/m: metres-long arrows for this robot).
@@ -220,5 +245,7 @@ def build_humanoid_walk(plan: FootstepPlan, robot: RobotConfig | None = None,
     diagram.set_name("humanoid_walk")
     systems = dict(source=source, state_machine=sm, generator=gen, estimator=estimator, controller=controller,
                    swing=swing, qp=qp, sensor=sensor, scene_graph=scene_graph)
+    if s.toe_off:
+        systems.update(toe_off_switch=toe, toe_off_ecmp_projection=projection)
     return HumanoidWalk(diagram, plan, s, plant, model, control_plant, control_model, q0, dz, mass, systems, logs,
                         meshcat, terrain)

@@ -102,6 +102,10 @@ class FootState:
     Jdot_v: np.ndarray
     velocity: np.ndarray  # V_WS = J v
     wrench_basis: np.ndarray  # (6, n_rho_foot), sole frame
+    toe_off: bool = False  # rotating about its toe edge (Section IV-B): toe points only
+    contact_points: np.ndarray | None = None  # (n, 3) sole frame, needed for toe-off
+    mu: float = 1.0
+    n_edges: int = 4
 
 
 @dataclass
@@ -248,15 +252,20 @@ def assemble(data: QpInput, layout: QpLayout, limits: QpLimits, weights: QpWeigh
         foot = data.feet[i]
         sl = layout.rho(i)
         R = foot.rotation
-        torque_W = R @ foot.wrench_basis[:3]  # about the sole origin
-        force_W = R @ foot.wrench_basis[3:]
+        rows = slice(6 * row, 6 * row + 6)
+        if foot.toe_off:
+            torque_W, force_W, toe_columns = _toe_off_basis(foot)
+            ub[nu + sl.start - layout.tau.stop + np.flatnonzero(~toe_columns)] = 0.0  # heel points unloaded
+            A_contact[rows, layout.vdot], b_contact[rows] = _toe_contact_rows(foot, gains.contact_kd)
+        else:
+            torque_W = R @ foot.wrench_basis[:3]  # about the sole origin
+            force_W = R @ foot.wrench_basis[3:]
+            A_contact[rows, layout.vdot] = foot.J
+            b_contact[rows] = -foot.Jdot_v - gains.contact_kd * foot.velocity
         A_eom[:, sl] = -(foot.J[:3].T @ torque_W + foot.J[3:].T @ force_W)
         force_rows[i] = force_W
         moment_rows.append(torque_W + skew(foot.position - data.com) @ force_W)  # about the CoM
-        normal_rows.append(foot.wrench_basis[5])  # sole-normal component
-        rows = slice(6 * row, 6 * row + 6)
-        A_contact[rows, layout.vdot] = foot.J
-        b_contact[rows] = -foot.Jdot_v - gains.contact_kd * foot.velocity
+        normal_rows.append(force_W[2])  # vertical component
     rho = layout.rho()
     if n_contact:
         # Eq. (54): the sum of the contact forces against F_ext,d (34).
@@ -295,6 +304,42 @@ def assemble(data: QpInput, layout: QpLayout, limits: QpLimits, weights: QpWeigh
     diag = np.concatenate([np.full(nv, weights.vdot), np.full(nu, weights.tau), np.full(layout.n_rho, weights.rho)])
     H[np.arange(n), np.arange(n)] += 2.0 * diag
     return QpMatrices(A_eom, b_eom, A_contact, b_contact, lb, ub, H, g, force_rows)
+
+
+def _toe_off_basis(foot: FootState):
+    """Wrench basis of a foot rotating about its toe edge: pyramids around the ground
+    normal (world z) at the toe points (those with the largest sole-frame x); the
+    columns of the other points are kept (their forces are bounded to zero)."""
+    from dcm_drake.core.contact_wrenches import friction_pyramid, wrench_basis
+
+    R, p = foot.rotation, foot.position
+    points_S = foot.contact_points
+    toe = points_S[:, 0] > points_S[:, 0].max() - 1e-9
+    edges = friction_pyramid([0.0, 0.0, 1.0], foot.mu, foot.n_edges, tangent=R[:, 0])
+    Q = wrench_basis(p + points_S @ R.T, p, edges)
+    return Q[:3], Q[3:], np.repeat(toe, foot.n_edges)
+
+
+def _toe_contact_rows(foot: FootState, kd: float):
+    """5 constraints of the toe edge (the 6th row, rotation about the toe axis, is zero):
+    angular acceleration about the sole's x and z axes and the toe point's linear
+    acceleration (damped like any stance foot)."""
+    R = foot.rotation
+    points_S = foot.contact_points
+    toe_S = points_S[points_S[:, 0] > points_S[:, 0].max() - 1e-9].mean(axis=0)
+    r = R @ toe_S
+    Jw, Jv = foot.J[:3], foot.J[3:]
+    w = foot.velocity[:3]
+    rows = np.zeros((6, Jw.shape[1]))
+    b = np.zeros(6)
+    Jw_S, bias_w_S, w_S = R.T @ Jw, R.T @ foot.Jdot_v[:3], R.T @ w
+    for k in (0, 2):  # about the sole x and z axes; y (the toe axis) stays free
+        rows[k] = Jw_S[k]
+        b[k] = -bias_w_S[k] - kd * w_S[k]
+    rows[3:] = Jv - skew(r) @ Jw
+    v_toe = foot.velocity[3:] + np.cross(w, r)
+    b[3:] = -(foot.Jdot_v[3:] - skew(r) @ foot.Jdot_v[:3] + np.cross(w, np.cross(w, r))) - kd * v_toe
+    return rows, b
 
 
 def _add_ls(H: np.ndarray, g: np.ndarray, cols: slice, A: np.ndarray, b: np.ndarray, w: float) -> None:

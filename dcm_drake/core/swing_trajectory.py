@@ -6,12 +6,14 @@ set down* with overlapping minimum-jerk blends ``s(u) = 10u^3 - 15u^4 + 6u^5``:
 
 * height: from ``z0`` up to ``z_top = max(z0, z1, obstacle_height) + clearance`` over
   ``u in [0, lift]``, held, then down to ``z1`` over ``[1 - lift, 1]``;
-* horizontal position and yaw: over ``[horizontal_delay, 1 - horizontal_delay]``.
+* horizontal position and yaw: over ``[travel_start, travel_end]``.
 
-With the defaults (``lift = 0.4``, ``horizontal_delay = 0.1``) the foot is at 85 % of
-its lift when it has travelled 7 % of the way, so a toe a few centimetres from a
-riser clears the tread edge; ``obstacle_height`` is the highest ground under the path
-(e.g. the tread of the stance foot on stairs). Every blend has zero first and second
+With the defaults (``lift = 0.35``, travel over ``[0.15, 0.80]``) the foot is at 97 %
+of its lift when it has travelled 7 % of the way, and at 95 % of the way before it has
+come down 1 % of its descent: a toe a few centimetres from a riser clears the tread
+edge when stepping up, and a heel the tread it leaves when stepping down.
+``obstacle_height`` is the highest ground under the path (e.g. the tread of the stance
+foot on stairs). Every blend has zero first and second
 derivatives at its ends, so the foot leaves and lands with zero velocity and
 acceleration.
 """
@@ -58,9 +60,10 @@ class SwingTrajectory:
     t_liftoff: float
     duration: float
     clearance: float = 0.06
-    horizontal_delay: float = 0.1
+    travel_start: float = 0.15
     obstacle_height: float = -math.inf
-    lift: float = 0.4
+    lift: float = 0.35
+    travel_end: float = 0.80
 
     def __post_init__(self):
         object.__setattr__(self, "start", np.asarray(self.start, dtype=float).reshape(3))
@@ -71,9 +74,10 @@ class SwingTrajectory:
         require_finite("SwingTrajectory.clearance", self.clearance)
         if self.clearance < 0:
             raise InvalidInputError("SwingTrajectory.clearance", "must be >= 0 m", self.clearance)
-        if not 0.0 <= self.horizontal_delay < 0.5:
-            raise InvalidInputError("SwingTrajectory.horizontal_delay", "must lie in [0, 0.5)",
-                                    self.horizontal_delay)
+        if not 0.0 <= self.travel_start < self.travel_end <= 1.0:
+            raise InvalidInputError("SwingTrajectory.travel_start",
+                                    f"need 0 <= travel_start < travel_end = {self.travel_end:g} <= 1",
+                                    self.travel_start)
         if not 0.0 < self.lift <= 0.5:
             raise InvalidInputError("SwingTrajectory.lift", "must lie in (0, 0.5]", self.lift)
 
@@ -85,8 +89,8 @@ class SwingTrajectory:
     def evaluate(self, t: float) -> SwingSample:
         T = self.duration
         u = (t - self.t_liftoff) / T
-        d, lift = self.horizontal_delay, self.lift
-        span = 1.0 - 2.0 * d
+        d, lift = self.travel_start, self.lift
+        span = self.travel_end - d
         s, ds, dds = quintic((u - d) / span)
         ds, dds = ds / (span * T), dds / (span * T) ** 2
         up, dup, ddup = quintic(u / lift)

@@ -23,7 +23,10 @@ FIG17_STAIRS = Staircase(height_differences=tuple(h / 100 for h in FIG17_HEIGHT_
 ROUGH_BLOCKS = BlockField(n_columns=10, block_length=0.30, block_width=0.19, height_range=0.05, seed=7)
 """Ten columns of 0.30 x 0.19 m blocks at heights uniform in +/-5 cm (seed 7)."""
 
-STAIRS_SETTINGS = dict(swing_clearance=0.05)
+STAIRS_SETTINGS = dict(swing_clearance=0.05, delta_z_vrp=0.78)
+"""On stairs the CoM is kept 5 cm lower than in the nominal stance (``delta_z_vrp`` is
+the paper's kinematic design parameter): stepping 18 cm down from a tread then needs
+0.83 m of the 0.88 m leg instead of a stretched knee."""
 
 
 def run_terrain_walk(terrain: Terrain, settings: WalkSettings, *, t_step: float = 0.8, t_ds: float = 0.2,

@@ -58,6 +58,7 @@ class ForceMappingQP(LeafSystem):
             raise InvalidInputError("ForceMappingQP.mu", "must lie in (0, 2]", self.mu)
         self.fallback_damping = float(fallback_damping)
         nv, nu = model.nv, model.nu
+        self._n_edges = n_edges
         self._wrench_bases = [sole_wrench_basis(f.contact_points, self.mu, n_edges) for f in model.feet]
         rho_per_foot = tuple(Q.shape[1] for Q in self._wrench_bases)
         mass = plant.CalcTotalMass(self._context, [model.instance])
@@ -92,6 +93,7 @@ class ForceMappingQP(LeafSystem):
         self._com = self.DeclareVectorInputPort("com_position", 3)
         self._support = self.DeclareAbstractInputPort("support", AbstractValue.Make(None))
         self._swing = self.DeclareAbstractInputPort("swing_reference", AbstractValue.Make(None))
+        self._toe_off = self.DeclareVectorInputPort("toe_off", 3)  # optional: [active, rear side sign, step]
         self._nu = nu
         self._xd = self.DeclareDiscreteState(nu + 6 + STATUS_SIZE)
         self.DeclareStateOutputPort("controller_state", self._xd)
@@ -120,6 +122,11 @@ class ForceMappingQP(LeafSystem):
         kV = JacobianWrtVariable.kV
         support = self._support.Eval(context)
         in_contact = (support.left_in_contact, support.right_in_contact)
+        toe_off_side = None
+        if self._toe_off.HasValue(context):
+            toe = self._toe_off.Eval(context)
+            if toe[0] == 1.0:
+                toe_off_side = 0 if toe[1] > 0 else 1
         feet = []
         for foot, contact in zip(model.feet, in_contact):
             frame = foot.sole_frame
@@ -127,7 +134,8 @@ class ForceMappingQP(LeafSystem):
             Jdv = plant.CalcBiasSpatialAcceleration(ctx, kV, frame, np.zeros(3), world, world).get_coeffs()
             X = frame.CalcPoseInWorld(ctx)
             feet.append(FootState(contact, X.rotation().matrix(), X.translation(), J, Jdv, J @ v,
-                                  self._wrench_bases[len(feet)]))
+                                  self._wrench_bases[len(feet)], toe_off=contact and toe_off_side == len(feet),
+                                  contact_points=foot.contact_points, mu=self.mu, n_edges=self._n_edges))
         com = self._com.Eval(context)
         L = plant.CalcSpatialMomentumInWorldAboutPoint(ctx, [model.instance], com).rotational()
         yaw = 0.5 * (support.left.yaw + support.right.yaw)

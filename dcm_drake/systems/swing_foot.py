@@ -41,7 +41,7 @@ class SwingFootTrajectory(LeafSystem):
     trajectory is rebuilt only when ``support`` changes (a Drake cache entry).
     """
 
-    def __init__(self, clearance: float = 0.06, horizontal_delay: float = 0.1, terrain=None,
+    def __init__(self, clearance: float = 0.06, travel: tuple[float, float] = (0.15, 0.80), terrain=None,
                  foot_length: float = 0.22):
         super().__init__()
         self.terrain = terrain
@@ -50,7 +50,7 @@ class SwingFootTrajectory(LeafSystem):
         if clearance < 0:
             raise InvalidInputError("SwingFootTrajectory.clearance", "must be >= 0 m", clearance)
         self.clearance = float(clearance)
-        self.horizontal_delay = float(horizontal_delay)
+        self.travel = (float(travel[0]), float(travel[1]))
         self._support = self.DeclareAbstractInputPort("support", AbstractValue.Make(None))
         self._trajectory = self.DeclareCacheEntry(
             "swing_trajectory", ValueProducer(allocate=lambda: AbstractValue.Make(None), calc=self._calc_trajectory),
@@ -80,7 +80,7 @@ class SwingFootTrajectory(LeafSystem):
             obstacle = support.stance_foot.position[2]
         value.set_value((support.swing_side, SwingTrajectory(
             start.position, target.position, start.yaw, target.yaw, support.phase_start, support.phase_duration,
-            self.clearance, self.horizontal_delay, obstacle)))
+            self.clearance, self.travel[0], obstacle, travel_end=self.travel[1])))
 
     def _calc_reference(self, context, output):
         trajectory = self._trajectory.Eval(context)

@@ -1,0 +1,82 @@
+"""Toe-off during double support (Section IV-B, Fig. 7): pure numpy.
+
+When the rear foot rotates about its toe edge, the support polygon shrinks to the
+toe-off support polygon (TOSP): the convex hull of the rear foot's toe edge and the
+front foot's sole. The DCM reference assumes the eCMP at the CoP, so a commanded eCMP
+outside the TOSP is projected into it (the discontinuity the paper describes).
+Toe-off starts when the nominal eCMP enters the TOSP (early with the heel-to-toe
+generator, whose eCMP reaches the rear toe at the start of the double support), or
+when the rear knee nears its stretched limit.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from dcm_drake.core.footstep_plan import Foothold
+
+
+def convex_hull(points) -> np.ndarray:
+    """Counter-clockwise convex hull of 2-D points (Andrew's monotone chain)."""
+    pts = sorted({(float(x), float(y)) for x, y in np.asarray(points, dtype=float)[:, :2]})
+    if len(pts) <= 2:
+        return np.array(pts)
+
+    def half(seq):
+        out = []
+        for p in seq:
+            while len(out) >= 2 and np.cross(np.subtract(out[-1], out[-2]), np.subtract(p, out[-2])) <= 0:
+                out.pop()
+            out.append(p)
+        return out
+
+    lower, upper = half(pts), half(reversed(pts))
+    return np.array(lower[:-1] + upper[:-1])
+
+
+def sole_corners(foot: Foothold, length: float, width: float) -> np.ndarray:
+    """The four sole corners (world, 2-D) of a foothold: toe-left, toe-right, heel-right, heel-left."""
+    a, b = length / 2, width / 2
+    return np.array([foot.local_point(o)[:2] for o in ((a, b), (a, -b), (-a, -b), (-a, b))])
+
+
+def toe_off_support_polygon(rear: Foothold, front: Foothold, length: float, width: float) -> np.ndarray:
+    """Fig. 7: the hull of the rear foot's toe edge and the front sole (counter-clockwise)."""
+    toe = sole_corners(rear, length, width)[:2]
+    return convex_hull(np.vstack([toe, sole_corners(front, length, width)]))
+
+
+def contains(polygon: np.ndarray, point, tolerance: float = 1e-12) -> bool:
+    """Whether the 2-D ``point`` lies in the counter-clockwise convex ``polygon``."""
+    p = np.asarray(point, dtype=float)[:2]
+    n = len(polygon)
+    for i in range(n):
+        a, b = polygon[i], polygon[(i + 1) % n]
+        if np.cross(b - a, p - a) < -tolerance:
+            return False
+    return True
+
+
+def project_into(polygon: np.ndarray, point) -> np.ndarray:
+    """The point of the convex ``polygon`` nearest to ``point`` (2-D; ``point`` itself if inside)."""
+    p = np.asarray(point, dtype=float)[:2]
+    if contains(polygon, p):
+        return p.copy()
+    best, best_d = None, np.inf
+    n = len(polygon)
+    for i in range(n):
+        a, b = polygon[i], polygon[(i + 1) % n]
+        d = b - a
+        t = min(1.0, max(0.0, float((p - a) @ d / (d @ d))))
+        q = a + t * d
+        dist = float(np.linalg.norm(p - q))
+        if dist < best_d:
+            best, best_d = q, dist
+    return best
+
+
+def project_ecmp(ecmp, polygon: np.ndarray) -> np.ndarray:
+    """The commanded eCMP with its horizontal position projected into the TOSP (height kept)."""
+    e = np.array(ecmp, dtype=float)
+    e[:2] = project_into(polygon, e[:2])
+    return e
