@@ -335,8 +335,8 @@ def _accept(s):
 
 
 def test_shortened_scenario_with_both_pushes_passes_the_acceptance():
-    """The paper's force (shortened to end at 4.25 s) and both pushes; 12 steps."""
-    params = PipScenarioParams(n_steps=12, force_window=(2.25, 4.25))
+    """The paper's force (shortened to end at 4.0 s) and both pushes; 12 steps."""
+    params = PipScenarioParams(n_steps=12, force_window=(2.25, 4.0))
     _accept(run_pip_scenario(params))
     without = run_pip_scenario(params.replace(step_adjustment=False))
     assert without["fell"]

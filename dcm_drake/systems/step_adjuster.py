@@ -24,7 +24,11 @@ per ``min_replan_interval``. A mid-step push is thus taken into account one tick
 it happens, and an undisturbed walk costs exactly one prediction per step. Re-planning
 stops ``guard_ticks`` ticks before the switch: the request needs one tick to reach the
 footstep source and one more to reach the state machine. ``replan_tolerance = inf``
-gives the paper's once-per-step rule.
+gives the paper's once-per-step rule. Measured on the paper's schedule: once per step
+falls (the foot of the step in which the 2.75 s push happens is placed from a pre-push
+prediction, and the next step would have to absorb a DCM error grown by
+``e^{(t_step/2)/b}``); with the 1 cm rule the walk recovers, at about 15 predictions per
+step while the unknown force acts and one per step otherwise.
 
 All the adjuster's memory is Drake abstract state (:class:`AdjusterState`); the
 prediction runs in a fresh context of the prediction diagram every time.
