@@ -79,3 +79,39 @@ def test_standing_still_for_5_s_drifts_less_than_1_cm():
     drift = np.linalg.norm(x[-1, 4:7] - x[0, 4:7])  # pelvis position (after the quaternion)
     assert not result.summary["fell"]
     assert drift < 0.01
+
+
+def test_short_stair_climb_three_steps_up():
+    from dcm_drake.core.terrain import Staircase
+    from dcm_drake.experiments.terrain_walks import STAIRS_SETTINGS, run_terrain_walk
+
+    terrain = Staircase(height_differences=(0.12, 0.12, 0.12))
+    result = run_terrain_walk(terrain, WalkSettings(generator="ht", **STAIRS_SETTINGS), progress=False)
+    s = result.summary
+    assert not s["fell"] and s["steps_completed"] == 4  # three treads, then the feet together
+    assert s["foothold_error_max"] < 0.02 and s["dcm_error_rms"] < 0.03 and s["qp_failures"] == 0
+    # The DCM rose with the stairs: at rest delta_z_vrp above the top tread.
+    _, dcm = result.logs["dcm"]
+    assert dcm[-1, 2] == pytest.approx(0.36 + result.walk.delta_z_vrp, abs=0.01)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("generator", ["ht", "cds"])
+def test_fig17_stairs(generator, tmp_path):
+    r = subprocess.run([sys.executable, str(ROOT / "diagrams" / "stairs.py"), "--generator", generator,
+                        "--out", str(tmp_path)], capture_output=True, text=True, timeout=2400)
+    assert r.returncode == 0, r.stdout + r.stderr
+    s = json.loads((tmp_path / "stairs_summary.json").read_text())
+    assert list(s)[:len(SUMMARY_KEYS)] == list(SUMMARY_KEYS)
+    assert not s["fell"] and s["steps_completed"] == 11
+    assert s["foothold_error_max"] < 0.02 and s["dcm_error_rms"] < 0.03 and s["qp_failures"] == 0
+
+
+@pytest.mark.slow
+def test_rough_terrain(tmp_path):
+    r = subprocess.run([sys.executable, str(ROOT / "diagrams" / "rough.py"), "--out", str(tmp_path)],
+                       capture_output=True, text=True, timeout=2400)
+    assert r.returncode == 0, r.stdout + r.stderr
+    s = json.loads((tmp_path / "rough_summary.json").read_text())
+    assert not s["fell"] and s["steps_completed"] == 11
+    assert s["foothold_error_max"] < 0.02 and s["dcm_error_rms"] < 0.03 and s["qp_failures"] == 0

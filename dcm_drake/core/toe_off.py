@@ -16,6 +16,11 @@ import numpy as np
 from dcm_drake.core.footstep_plan import Foothold
 
 
+def _cross(a, b) -> float:
+    """z of the cross product of 2-D vectors."""
+    return float(a[0] * b[1] - a[1] * b[0])
+
+
 def convex_hull(points) -> np.ndarray:
     """Counter-clockwise convex hull of 2-D points (Andrew's monotone chain)."""
     pts = sorted({(float(x), float(y)) for x, y in np.asarray(points, dtype=float)[:, :2]})
@@ -25,7 +30,7 @@ def convex_hull(points) -> np.ndarray:
     def half(seq):
         out = []
         for p in seq:
-            while len(out) >= 2 and np.cross(np.subtract(out[-1], out[-2]), np.subtract(p, out[-2])) <= 0:
+            while len(out) >= 2 and _cross(np.subtract(out[-1], out[-2]), np.subtract(p, out[-2])) <= 0:
                 out.pop()
             out.append(p)
         return out
@@ -52,7 +57,7 @@ def contains(polygon: np.ndarray, point, tolerance: float = 1e-12) -> bool:
     n = len(polygon)
     for i in range(n):
         a, b = polygon[i], polygon[(i + 1) % n]
-        if np.cross(b - a, p - a) < -tolerance:
+        if _cross(b - a, p - a) < -tolerance:
             return False
     return True
 
