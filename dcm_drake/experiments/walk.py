@@ -138,6 +138,8 @@ def run_walk(plan: FootstepPlan, settings: WalkSettings = WalkSettings(), *, rob
         Path(record).write_text(meshcat.StaticHtml())
     logs = {name: walk.log(root, name) for name in walk.logs}
     summary = summarize(walk, logs, wall_time=wall, fall_time=monitor.time)
+    summary["fall_time"] = monitor.time
+    summary["fall_cause"] = monitor.cause
     return WalkResult(summary, logs, walk, monitor.time, monitor.cause)
 
 
