@@ -41,7 +41,8 @@ def format_run(name: str, s: dict) -> str:
     lines.append(f"  steps_to_recover = {s['steps_to_recover']}  (disturbance over at {s['disturbance_end']:g} s)")
     lines.append(f"  final_dcm_error = {s['final_dcm_error']:.3g} m")
     extra = (f"  max foothold error {s['max_foothold_error']:.3f} m, max DCM error {s['max_dcm_error']:.3f} m, "
-             f"min ground clearance {s['min_ground_clearance']:.3f} m, max leg {s['max_leg_length']:.3f} m")
+             f"min ground clearance {s['min_ground_clearance']:.3f} m, max leg {s['max_leg_length']:.3f} m, "
+             f"max leg force {s['max_leg_force_over_weight']:.2f} m g")
     lines.append(extra)
     timing = (f"  simulated {s['simulated_time_s']:.3f} s in {s['wall_time_s']:.2f} s wall "
               f"(real-time factor {s['real_time_factor']:.2f})")
@@ -158,7 +159,8 @@ def gain_study(params: PipScenarioParams, gains, out: Path | None) -> dict:
         p = params.replace(k_xi=k)
         run = simulate_pip(p).summary
         sweeps = run_pip_sweeps(p, jobs=2, force_resolution=4.0, push_resolution=0.05)
-        rows[str(k)] = {"scenario": {key: run[key] for key in KEYS + ("max_foothold_error", "max_leg_length")},
+        rows[str(k)] = {"scenario": {key: run[key] for key in KEYS + ("max_foothold_error", "max_leg_length",
+                                                                       "max_leg_force_over_weight")},
                         "max_lateral_force_survived_N": sweeps["lateral_force"]["value"],
                         "max_lateral_push_survived_mps": sweeps["lateral_push"]["value"]}
         print(f"k_xi = {k:g}: {json.dumps(rows[str(k)])}", flush=True)

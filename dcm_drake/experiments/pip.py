@@ -261,6 +261,8 @@ def simulate_pip(params: PipScenarioParams = PipScenarioParams()) -> PipRun:
         "max_dcm_error": float(dcm_err.max()) if dcm_err.size else 0.0,
         "min_ground_clearance": float(fm[valid, 0].min()) if valid.any() else None,
         "max_leg_length": float(fm[valid, 1].max()) if valid.any() else None,
+        "max_leg_force_over_weight": float(np.linalg.norm(logs["leg_force"][1][valid], axis=1).max()
+                                           / (params.mass * params.g)) if valid.any() else None,
         "simulated_time_s": float(t_final),
         "wall_time_s": float(wall),
         "real_time_factor": float(t_final / wall) if wall > 0 else None,
