@@ -423,9 +423,9 @@ def cmd_walk(args) -> int:
     out.print_written()
     status = EXIT_FELL if summary["fell"] else EXIT_OK
     if args.meshcat:
-        out.result(f"Meshcat is serving the walk at {meshcat.web_url()} (replay it from the Animation panel); "
-                   "press Ctrl-C to stop")
-        try:
+        try:  # the announcement too: a Ctrl-C right after it must still stop cleanly
+            out.result(f"Meshcat is serving the walk at {meshcat.web_url()} (replay it from the Animation panel); "
+                       "press Ctrl-C to stop")
             serve_forever(meshcat)
         except KeyboardInterrupt:
             out.result("stopped")
@@ -763,32 +763,10 @@ def cmd_robustness(args) -> int:
 # bench
 # ---------------------------------------------------------------------------------------------
 def _bench_sections() -> dict:
-    """``{name: (run, format)}``: ``dcm_drake.experiments.benchmark.SECTIONS`` if it exists,
-    else the sections of ``diagrams/benchmark.py`` plus the QP-vs-TSID peer."""
-    from dcm_drake.experiments import benchmark as bench
+    """``{name: (run, format)}``: :data:`dcm_drake.experiments.benchmark.SECTIONS`."""
+    from dcm_drake.experiments.benchmark import SECTIONS
 
-    sections = getattr(bench, "SECTIONS", None)
-    if sections:
-        return dict(sections)
-
-    def qp_vs_tsid():
-        from dcm_drake.experiments.peers.bench_qp import bench_qp_vs_tsid
-        from dcm_drake.experiments.peers.tsid_qp import INSTALL_HINT, tsid_available
-
-        if not tsid_available():
-            return {"skipped": INSTALL_HINT}
-        return bench_qp_vs_tsid()
-
-    def format_qp(r):
-        if "skipped" in r:
-            return f"QP vs TSID: skipped ({r['skipped']})"
-        from dcm_drake.experiments.peers.bench_qp import format_table
-
-        return format_table(r)
-
-    return {"reference": (bench.bench_dcm_reference, bench.format_dcm_reference),
-            "systems": (bench.bench_systems, bench.format_systems),
-            "qp_vs_tsid": (qp_vs_tsid, format_qp)}
+    return dict(SECTIONS)
 
 
 def cmd_bench(args) -> int:

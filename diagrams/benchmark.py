@@ -5,7 +5,9 @@
 
 Sections: ``reference`` (DCM plan build and per-tick query vs Drake's ZmpPlanner),
 ``systems`` (per-tick cost of the state machine, generator and controller; reduced
-closed-loop real-time factor).
+closed-loop real-time factor), ``walk`` (the humanoid's QP time per tick, real-time
+factor, profile), ``qp_vs_tsid`` (the force QP vs TSID on the same states; needs the
+``peers`` extra).
 """
 
 from __future__ import annotations
@@ -15,12 +17,7 @@ import json
 import sys
 from pathlib import Path
 
-from dcm_drake.experiments import benchmark as bench
-
-SECTIONS = {
-    "reference": (bench.bench_dcm_reference, bench.format_dcm_reference),
-    "systems": (bench.bench_systems, bench.format_systems),
-}
+from dcm_drake.experiments.benchmark import SECTIONS
 
 
 def main(argv=None) -> int:

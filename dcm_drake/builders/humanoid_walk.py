@@ -18,7 +18,7 @@ from pydrake.geometry import Meshcat
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant, MultibodyPlantConfig
 from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
+from pydrake.systems.primitives import LogVectorOutput, Multiplexer, VectorLogSink, ZeroOrderHold
 
 from dcm_drake.core.dcm import GRAVITY, dcm_time_constant
 from dcm_drake.core.dcm_trajectory import check_generator_for_plan
@@ -90,19 +90,56 @@ class HumanoidWalk:
     delta_z_vrp: float
     mass: float
     systems: dict = field(default_factory=dict)
-    logs: dict[str, VectorLogSink] = field(default_factory=dict)
+    logger: VectorLogSink | None = None
+    log_columns: dict[str, slice] = field(default_factory=dict)
     meshcat: Meshcat | None = None
     terrain: Terrain | None = None
 
+    @property
+    def log_names(self) -> list[str]:
+        return list(self.log_columns)
+
+    def logs(self, root_context) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+        """Every log as ``{name: (times, data (m, n))}``, sampled at the control ticks."""
+        entries = self.logger.FindLog(root_context)
+        times, data = entries.sample_times(), entries.data().T
+        return {name: (times, data[:, cols]) for name, cols in self.log_columns.items()}
+
     def log(self, root_context, name: str):
         """``(times, data (m, n))`` of log ``name``."""
-        entries = self.logs[name].FindLog(root_context)
-        return entries.sample_times(), entries.data().T
+        entries = self.logger.FindLog(root_context)
+        return entries.sample_times(), entries.data()[self.log_columns[name]].T
 
     def set_initial_state(self, root_context) -> None:
         plant_context = self.plant.GetMyMutableContextFromRoot(root_context)
         self.plant.SetPositions(plant_context, self.model.instance, self.q0)
         self.plant.SetVelocities(plant_context, self.model.instance, np.zeros(self.model.nv))
+        # The logger records its first sample when the simulator is initialized, before the
+        # hold's first sampling update: start the hold at the logged ports' initial values.
+        mux = self.diagram.GetSubsystemByName("log_multiplexer")
+        hold = self.diagram.GetSubsystemByName("log_hold")
+        values = mux.get_output_port().Eval(mux.GetMyContextFromRoot(root_context))
+        hold.GetMyMutableContextFromRoot(root_context).SetDiscreteState(values)
+
+
+def _add_logs(builder: DiagramBuilder, ports: dict, period: float) -> tuple[VectorLogSink, dict]:
+    """Log ``ports`` ({name: port}) as the controller saw them: one (C++) Multiplexer and
+    ZeroOrderHold sample them all at the control ticks, in the same context as the QP's
+    update (their values are cached there, not recomputed after the plant's step), and
+    one logger records the hold's state. Returns the logger and each name's columns."""
+    sizes = [p.size() for p in ports.values()]
+    mux = builder.AddNamedSystem("log_multiplexer", Multiplexer(sizes))
+    for i, p in enumerate(ports.values()):
+        builder.Connect(p, mux.get_input_port(i))
+    hold = builder.AddNamedSystem("log_hold", ZeroOrderHold(period, sum(sizes)))
+    builder.Connect(mux.get_output_port(), hold.get_input_port())
+    logger = LogVectorOutput(hold.get_output_port(), builder, period)
+    logger.set_name("log")
+    columns, start = {}, 0
+    for name, size in zip(ports, sizes):
+        columns[name] = slice(start, start + size)
+        start += size
+    return logger, columns
 
 
 def initial_standing_configuration(plant, model, plan: FootstepPlan, com_height: float | None = None) -> np.ndarray:
@@ -204,7 +241,7 @@ def build_humanoid_walk(plan: FootstepPlan, robot: RobotConfig | None = None,
         push = builder.AddNamedSystem("pushes", PushSource(model.torso_body, pushes))
         builder.Connect(push.get_output_port(), plant.get_applied_spatial_force_input_port())
 
-    logs = {}
+    ports = {}
     for name, port in (("dcm_desired", gen.GetOutputPort("dcm_desired")),
                        ("vrp_desired", gen.GetOutputPort("vrp_desired")),
                        ("ecmp_desired", gen.GetOutputPort("ecmp_desired")),
@@ -221,10 +258,10 @@ def build_humanoid_walk(plan: FootstepPlan, robot: RobotConfig | None = None,
                        ("non_foot_contacts", sensor.GetOutputPort("non_foot_contacts")),
                        ("swing_position_desired", swing.GetOutputPort("swing_position_desired")),
                        ("state", state)):
-        logs[name] = LogVectorOutput(port, builder, s.log_period)
-        logs[name].set_name(f"log_{name}")
+        ports[name] = port
     if s.toe_off:
-        logs["toe_off"] = LogVectorOutput(toe.GetOutputPort("toe_off"), builder, s.log_period)
+        ports["toe_off"] = toe.GetOutputPort("toe_off")
+    logger, log_columns = _add_logs(builder, ports, s.log_period)
     if meshcat is not None:
         # Meshcat only (AddDefaultVisualization would also publish LCM messages, and
         # draws contact forces at 10 N/m: metres-long arrows for this robot).
@@ -247,5 +284,5 @@ def build_humanoid_walk(plan: FootstepPlan, robot: RobotConfig | None = None,
                    swing=swing, qp=qp, sensor=sensor, scene_graph=scene_graph)
     if s.toe_off:
         systems.update(toe_off_switch=toe, toe_off_ecmp_projection=projection)
-    return HumanoidWalk(diagram, plan, s, plant, model, control_plant, control_model, q0, dz, mass, systems, logs,
-                        meshcat, terrain)
+    return HumanoidWalk(diagram, plan, s, plant, model, control_plant, control_model, q0, dz, mass, systems,
+                        logger, log_columns, meshcat, terrain)

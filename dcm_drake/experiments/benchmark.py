@@ -8,6 +8,7 @@ plain dicts so the figures can be written to JSON. Times are medians of repeated
 from __future__ import annotations
 
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -207,3 +208,130 @@ def format_systems(r: dict) -> str:
         "  reduced closed loop (point mass, Fig. 9 plan, default RK3 integrator) real-time factor: "
         + ", ".join(f"{k} {v:.1f}" for k, v in rtf.items()),
     ])
+
+
+def bench_walk(n_steps: int = 10, profile_seconds: float = 2.0) -> dict:
+    """Issue 5: the default walk (10 x 0.3 m, CDS) at 1 kHz: the QP's time per tick (the
+    whole update: dynamics from the plant, assembly, solve; and the solver call alone),
+    median and p99, the controller's total per tick, the closed-loop real-time factor; and
+    where the time goes (a cProfile of a further ``profile_seconds`` of walking)."""
+    import cProfile
+    import pstats
+
+    from pydrake.systems.analysis import Simulator
+
+    from dcm_drake.builders.humanoid_walk import WalkSettings, build_humanoid_walk
+    from dcm_drake.core.footstep_plan import straight_walk
+    from dcm_drake.experiments.walk import run_walk
+
+    plan = straight_walk(n_steps, 0.3, 0.19, t_step=0.8, t_ds=0.2, t_initial_transfer=0.8)
+    result = run_walk(plan, WalkSettings(), progress=False)
+    t, status = result.logs["qp_status"]
+    ticks = status[t >= 0.001]
+    update_ms, solver_ms = ticks[:, 1], ticks[:, 3]
+    out = {"steps": n_steps, "fell": result.summary["fell"], "real_time_factor": result.summary["real_time_factor"],
+           "qp_update_ms_median": float(np.median(update_ms)), "qp_update_ms_p99": float(np.percentile(update_ms, 99)),
+           "qp_solver_ms_median": float(np.median(solver_ms)), "qp_solver_ms_p99": float(np.percentile(solver_ms, 99)),
+           "simulated_s": float(t[-1])}
+    # Where the time goes: profile a stretch of walking (CPU time).
+    walk = build_humanoid_walk(plan, settings=WalkSettings())
+    sim = Simulator(walk.diagram)
+    ctx = sim.get_mutable_context()
+    walk.set_initial_state(ctx)
+    sim.Initialize()
+    sim.AdvanceTo(1.3)
+    profiler = cProfile.Profile(time.process_time)
+    t0 = time.process_time()
+    profiler.enable()
+    sim.AdvanceTo(1.3 + profile_seconds)
+    profiler.disable()
+    total = time.process_time() - t0
+    stats = pstats.Stats(profiler).stats
+    rows = []
+    for (filename, line, name), (cc, nc, tottime, cumtime, callers) in stats.items():
+        label = name if filename == "~" else f"{Path(filename).name}:{name}"
+        rows.append((tottime, label, nc))
+    rows.sort(reverse=True)
+    ticks_profiled = profile_seconds / walk.settings.control_period
+    out["profile"] = {"cpu_ms_per_tick_profiled": 1e3 * total / ticks_profiled,
+                      "top": [{"function": label, "ms_per_tick": 1e3 * tottime / ticks_profiled,
+                               "share": tottime / total} for tottime, label, _ in rows[:12]]}
+    out["closed_loop_ms_per_tick"] = 1.0 / result.summary["real_time_factor"]
+    out["plant_ms_per_step"] = 1e3 * plant_step_time(plan)
+    out["controller_total_ms_per_tick"] = out["closed_loop_ms_per_tick"] - out["plant_ms_per_step"]
+    return out
+
+
+def plant_step_time(plan, seconds: float = 0.3) -> float:
+    """Wall time of one step of the plant alone (the robot standing under constant torques
+    for ``seconds``; SAP, 1 ms), the same plant as the walk's."""
+    from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import ConstantVectorSource
+
+    from dcm_drake.builders.humanoid_walk import initial_standing_configuration
+    from dcm_drake.robot_config import load_robot_config
+    from dcm_drake.robot_model import RobotModel, add_ground, add_robot
+
+    config = load_robot_config()
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlant(MultibodyPlantConfig(
+        time_step=1e-3, discrete_contact_approximation="sap", contact_model="point"), builder)
+    instance = add_robot(plant, config)
+    add_ground(plant, scene_graph, config, instance)
+    plant.Finalize()
+    model = RobotModel.build(plant, config, instance)
+    torques = builder.AddSystem(ConstantVectorSource(np.zeros(model.nu)))
+    builder.Connect(torques.get_output_port(), plant.get_actuation_input_port(instance))
+    simulator = Simulator(builder.Build())
+    context = plant.GetMyMutableContextFromRoot(simulator.get_mutable_context())
+    plant.SetPositions(context, instance, initial_standing_configuration(plant, model, plan))
+    simulator.Initialize()
+    simulator.AdvanceTo(0.01)
+    t0 = time.perf_counter()
+    simulator.AdvanceTo(0.01 + seconds)
+    return (time.perf_counter() - t0) / (seconds / 1e-3)
+
+
+def format_walk(r: dict) -> str:
+    lines = [f"Humanoid default walk ({r['steps']} x 0.3 m, CDS, QP at 1 kHz, SAP 1 ms), {r['simulated_s']:.1f} s simulated",
+             f"  QP update per tick (dynamics + assembly + solve): median {r['qp_update_ms_median']:.3f} ms, "
+             f"p99 {r['qp_update_ms_p99']:.3f} ms",
+             f"  of which the OSQP solve call:                    median {r['qp_solver_ms_median']:.3f} ms, "
+             f"p99 {r['qp_solver_ms_p99']:.3f} ms   (goal: QP median <= 0.5 ms)",
+             f"  closed loop per simulated ms: {r['closed_loop_ms_per_tick']:.3f} ms wall = plant (SAP) "
+             f"{r['plant_ms_per_step']:.3f} ms + controller {r['controller_total_ms_per_tick']:.3f} ms",
+             f"  real-time factor {r['real_time_factor']:.2f}   (goal >= 1.0)",
+             f"  where the time goes (cProfile, CPU {r['profile']['cpu_ms_per_tick_profiled']:.2f} ms per tick "
+             "with profiling overhead):"]
+    for row in r["profile"]["top"]:
+        lines.append(f"    {100 * row['share']:5.1f} %  {row['ms_per_tick']:.3f} ms  {row['function']}")
+    return "\n".join(lines)
+
+
+def bench_qp_vs_tsid() -> dict:
+    """Issue 7: the force QP vs TSID on the same robot states (the ``peers`` extra)."""
+    from dcm_drake.experiments.peers.bench_qp import bench_qp_vs_tsid as run
+    from dcm_drake.experiments.peers.tsid_qp import INSTALL_HINT, tsid_available
+
+    if not tsid_available():
+        return {"skipped": INSTALL_HINT}
+    return run()
+
+
+def format_qp_vs_tsid(r: dict) -> str:
+    if "skipped" in r:
+        return f"QP vs TSID: skipped ({r['skipped']})"
+    from dcm_drake.experiments.peers.bench_qp import format_table
+
+    return format_table(r)
+
+
+SECTIONS = {
+    "reference": (bench_dcm_reference, format_dcm_reference),
+    "systems": (bench_systems, format_systems),
+    "walk": (bench_walk, format_walk),
+    "qp_vs_tsid": (bench_qp_vs_tsid, format_qp_vs_tsid),
+}
+"""Every benchmark section: ``name -> (run() -> dict, format(dict) -> str)``."""

@@ -7,6 +7,7 @@ The paper does not give every parameter of this example; the ones used here
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 
@@ -95,3 +96,86 @@ SAMPLE_COLUMNS = ("t,generator,dcm_x,dcm_y,dcm_z,dcm_vel_x,dcm_vel_y,dcm_vel_z,v
 
 def switch_times() -> list[float]:
     return support_switch_times(fig9_plan())
+
+
+# ---- the table and the figures ----------------------------------------------------------
+LABELS = {"disc": "discontinuous", "cds": "continuous DS", "ht": "heel-to-toe"}
+STYLES = {"disc": dict(color="tab:red", ls="--"), "cds": dict(color="tab:green", ls="-."),
+          "ht": dict(color="tab:blue", ls="-")}
+
+
+def format_table(table: dict) -> str:
+    lines = []
+    for window, title in (("whole", "whole walk (t >= 0)"),
+                          ("after_first_step", f"after the first step (t >= {AFTER_FIRST_STEP} s)")):
+        lines.append(f"Section IV-D table, {title}:")
+        lines.append(f"  {'generator':<14}{'F_ext,x,max [N]':>22}{'xi_dot_x,max [m/s]':>24}{'x_dot_com,max [m/s]':>24}")
+        for name in GENERATOR_NAMES:
+            cells = []
+            for key in METRICS:
+                v = table[name][window][key]
+                pct = 100.0 * v / table["disc"][window][key]
+                cells.append(f"{v:10.3f} ({pct:5.1f}%)")
+            lines.append(f"  {LABELS[name]:<14}" + "".join(f"{c:>24}" for c in cells))
+        if window == "after_first_step":
+            lines.append("  paper:        " + "   ".join(
+                f"{n}: " + " / ".join(PAPER_TABLE[n][k] for k in METRICS) for n in GENERATOR_NAMES))
+    return "\n".join(lines)
+
+
+def plot_fig9(trajectories, path: Path) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from dcm_drake.core.dcm import external_force_from_ecmp
+
+    times = sample_grid(trajectories)
+    fig, axes = plt.subplots(4, 1, figsize=(8, 10), sharex=True)
+    for name, tr in trajectories.items():
+        s = tr.sample(times)
+        f = external_force_from_ecmp(s["com"], s["ecmp"], MASS, tr.b)
+        kw = dict(STYLES[name], label=LABELS[name])
+        axes[0].plot(times, s["dcm"][:, 0], **kw)
+        axes[1].plot(times, s["vrp"][:, 0], **kw)
+        axes[2].plot(times, s["com"][:, 0], **kw)
+        axes[3].plot(times, f[:, 0], **kw)
+    for ax, label in zip(axes, ["DCM x [m]", "VRP x [m]", "CoM x [m]", "F_ext,x [N]"]):
+        ax.set_ylabel(label)
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(loc="upper left")
+    axes[-1].set_xlabel("t [s]")
+    fig.suptitle("Fig. 9: discontinuous, CDS and HT DCM generators (t_step 0.8 s, t_DS 0.2 s, 0.5 m steps)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def plot_fig10(trajectories, plan, path: Path) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Rectangle
+
+    times = sample_grid(trajectories)
+    fig, axes = plt.subplots(3, 1, figsize=(8, 9), sharex=True)
+    feet = [plan.initial_left, plan.initial_right, *plan.steps]
+    for ax, name in zip(axes, GENERATOR_NAMES):
+        s = trajectories[name].sample(times)
+        for f in feet:
+            L, W = plan.foot.length, plan.foot.width
+            ax.add_patch(Rectangle((f.position[0] - L / 2, f.position[1] - W / 2), L, W, fill=False,
+                                   ec="0.4", lw=1))
+        ax.plot(s["vrp"][:, 0], s["vrp"][:, 1], color="m", lw=1.5, label="VRP")
+        ax.plot(s["dcm"][:, 0], s["dcm"][:, 1], color="b", lw=1.5, label="DCM")
+        ax.plot(s["com"][:, 0], s["com"][:, 1], color="g", lw=1.5, label="CoM")
+        ax.set_title(LABELS[name])
+        ax.set_ylabel("y [m]")
+        ax.set_aspect("equal")
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(loc="upper left", ncol=3)
+    axes[-1].set_xlabel("x [m]")
+    fig.suptitle("Fig. 10: top view of VRP, DCM and CoM references")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)

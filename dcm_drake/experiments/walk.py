@@ -57,6 +57,8 @@ class FallMonitor:
         plant.SetPositions(ctx, model.instance, walk.q0)
         mid = 0.5 * (walk.plan.initial_left.position + walk.plan.initial_right.position)
         self.pelvis_height = float(model.pelvis_body.EvalPoseInWorld(ctx).translation()[2] - mid[2])
+        self.hold = walk.diagram.GetSubsystemByName("log_hold")
+        self.touching_column = walk.log_columns["non_foot_contacts"].start
         self.time = None
         self.cause = None
 
@@ -78,8 +80,9 @@ class FallMonitor:
         if pelvis[2] - self.ground_height(pelvis[:2]) < 0.5 * self.pelvis_height:
             self.time, self.cause = root_context.get_time(), "pelvis below half its standing height"
             return EventStatus.ReachedTermination(None, self.cause)
-        sensor = walk.systems["sensor"]
-        touching = sensor.GetOutputPort("non_foot_contacts").Eval(sensor.GetMyContextFromRoot(root_context))[0]
+        # The contact count as sampled at the last control tick (no new contact query).
+        hold = self.hold
+        touching = hold.get_output_port().Eval(hold.GetMyContextFromRoot(root_context))[self.touching_column]
         if touching > 0:
             results = walk.plant.get_contact_results_output_port().Eval(plant_context)
             from dcm_drake.robot_model import non_foot_contacts
@@ -136,7 +139,7 @@ def run_walk(plan: FootstepPlan, settings: WalkSettings = WalkSettings(), *, rob
         meshcat.PublishRecording()
         Path(record).parent.mkdir(parents=True, exist_ok=True)
         Path(record).write_text(meshcat.StaticHtml())
-    logs = {name: walk.log(root, name) for name in walk.logs}
+    logs = walk.logs(root)
     summary = summarize(walk, logs, wall_time=wall, fall_time=monitor.time)
     summary["fall_time"] = monitor.time
     summary["fall_cause"] = monitor.cause

@@ -28,7 +28,8 @@ from dcm_drake.core.walking_phases import Phase
 from dcm_drake.errors import InvalidInputError, require_positive
 
 SOLVERS = {"osqp": OsqpSolver, "clarabel": ClarabelSolver}
-STATUS_SIZE = 3  # failures so far, last solve time [ms], last tick solved (1) or fell back (0)
+STATUS_SIZE = 4  # failures so far, last update time [ms], last tick solved (1) or fell back (0),
+# time of the last MathematicalProgram Solve call alone [ms]
 
 
 class ForceMappingQP(LeafSystem):
@@ -37,8 +38,9 @@ class ForceMappingQP(LeafSystem):
     ``com_position``, ``support`` (:class:`SupportState`), ``swing_reference``
     (:class:`SwingReference` or ``None``).
     Outputs: ``actuation`` (nu, zero-order held), ``contact_forces_planned``
-    (left and right resultant force of the solution, 6), ``qp_status`` (3: failure
-    count, last solve time in ms, 1 if the last tick was solved).
+    (left and right resultant force of the solution, 6), ``qp_status`` (4: failure
+    count, the last update's time in ms (gathering the dynamics, assembling and solving the
+    QP), 1 if the last tick was solved, the time of the solver call alone in ms).
     """
 
     def __init__(self, plant, model, foot: FootGeometry, *, period: float = 1e-3,
@@ -185,6 +187,7 @@ class ForceMappingQP(LeafSystem):
         nu = self._nu
         t0 = time.perf_counter()
         ok = False
+        solve_ms = 0.0
         try:
             data = self.gather(context)
             contact = tuple(i for i, f in enumerate(data.feet) if f.in_contact)
@@ -192,7 +195,9 @@ class ForceMappingQP(LeafSystem):
             ok = program is not None
             if ok:
                 qp = assemble(data, program.layout, self.limits, self.weights, self.gains)
+                t_solve = time.perf_counter()
                 sol = program.solve(qp, self._solver, self._options, self._result)
+                solve_ms = 1e3 * (time.perf_counter() - t_solve)
                 ok = sol is not None
         except RuntimeError:
             ok = False
@@ -211,6 +216,7 @@ class ForceMappingQP(LeafSystem):
             out[nu + 6] += 1.0
         out[nu + 7] = elapsed_ms
         out[nu + 8] = 1.0 if ok else 0.0
+        out[nu + 9] = solve_ms
         discrete_state.set_value(self._xd, out)
         return EventStatus.Succeeded()
 
