@@ -96,7 +96,8 @@ class RobotConfig:
 
 
 #: The humanoid shipped with the project.
-DEFAULT_CONFIG_PATH = Path(__file__).resolve().parent.parent / "models" / "humanoid" / "humanoid.yaml"
+DEFAULT_CONFIG_PATH = Path(__file__).resolve().parent / "models" / "humanoid" / "humanoid.yaml"
+"""The humanoid's config (``dcm_drake/models`` is the repository's ``models/``, shipped in wheels)."""
 
 
 def load_robot_config(path: str | Path = DEFAULT_CONFIG_PATH) -> RobotConfig:

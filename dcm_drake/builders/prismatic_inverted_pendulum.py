@@ -38,7 +38,7 @@ from dcm_drake.systems.prismatic_inverted_pendulum import PrismaticInvertedPendu
 from dcm_drake.systems.step_adjuster import StepAdjuster, TransitionPredictor
 from dcm_drake.systems.walking_state_machine import WalkingStateMachine
 
-DEFAULT_TERRAIN = Path(__file__).resolve().parent.parent.parent / "models" / "terrain" / "pip_terrain.yaml"
+DEFAULT_TERRAIN = Path(__file__).resolve().parent.parent / "models" / "terrain" / "pip_terrain.yaml"
 
 POINT_FOOT_LIMITS = PlanLimits(max_step_length=3.0, max_step_width=3.0, min_step_width=-3.0,
                                max_step_height=3.0, max_yaw_change=1.0)
