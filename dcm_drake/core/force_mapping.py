@@ -232,55 +232,83 @@ class QpLimits:
     posture_is_leg: np.ndarray  # bool per posture joint
 
 
-def assemble(data: QpInput, layout: QpLayout, limits: QpLimits, weights: QpWeights,
-             gains: TaskGains) -> QpMatrices:
-    """The QP of eq. (53) for one tick (``layout`` matches the feet in contact)."""
+@dataclass(frozen=True)
+class QpTemplate:
+    """The parts of the QP that do not change from tick to tick, for one layout
+    (:func:`make_template`)."""
+
+    A_eom: np.ndarray  # actuation block filled in
+    lb: np.ndarray
+    ub: np.ndarray
+    H: np.ndarray  # regularization and posture weights on the diagonal
+    posture_weights: np.ndarray
+
+
+def make_template(layout: QpLayout, limits: QpLimits, weights: QpWeights) -> QpTemplate:
+    """The actuation block of the equations of motion, the bounds, and the regularization
+    and posture weights (a diagonal of the Hessian) of ``layout``."""
     nv, nu, n = layout.nv, layout.nu, layout.n
     A_eom = np.zeros((nv, n))
-    A_eom[:, layout.vdot] = data.M
     A_eom[:, layout.tau] = -limits.B
+    lb = np.concatenate([-limits.torque_limits, np.zeros(layout.n_rho)])
+    ub = np.concatenate([limits.torque_limits, np.full(layout.n_rho, limits.rho_max)])
+    diag = np.concatenate([np.full(nv, weights.vdot), np.full(nu, weights.tau), np.full(layout.n_rho, weights.rho)])
+    w_post = np.where(limits.posture_is_leg, weights.posture_legs, weights.posture)
+    diag[limits.posture_v_indices] += w_post
+    for a in (A_eom, lb, ub):
+        a.flags.writeable = False
+    return QpTemplate(A_eom, lb, ub, np.diag(2.0 * diag), w_post)
+
+
+def assemble(data: QpInput, layout: QpLayout, limits: QpLimits, weights: QpWeights,
+             gains: TaskGains, template: QpTemplate | None = None) -> QpMatrices:
+    """The QP of eq. (53) for one tick (``layout`` matches the feet in contact);
+    ``template``: :func:`make_template` of the same layout, limits and weights, if known."""
+    nv, n = layout.nv, layout.n
+    tpl = make_template(layout, limits, weights) if template is None else template
+    A_eom = tpl.A_eom.copy()
+    A_eom[:, layout.vdot] = data.M
     b_eom = -data.bias
     n_contact = len(layout.contact_feet)
     A_contact = np.zeros((6 * n_contact, n))
     b_contact = np.zeros(6 * n_contact)
-    lb = np.concatenate([-limits.torque_limits, np.zeros(layout.n_rho)])
-    ub = np.concatenate([limits.torque_limits, np.full(layout.n_rho, limits.rho_max)])
-    H = np.zeros((n, n))
+    lb, ub = tpl.lb, tpl.ub
+    H = tpl.H.copy()
     g = np.zeros(n)
     force_rows, moment_rows, normal_rows = {}, [], []
     for row, i in enumerate(layout.contact_feet):
         foot = data.feet[i]
         sl = layout.rho(i)
-        R = foot.rotation
         rows = slice(6 * row, 6 * row + 6)
         if foot.toe_off:
             torque_W, force_W, toe_columns = _toe_off_basis(foot)
-            ub[nu + sl.start - layout.tau.stop + np.flatnonzero(~toe_columns)] = 0.0  # heel points unloaded
-            A_contact[rows, layout.vdot], b_contact[rows] = _toe_contact_rows(foot, gains.contact_kd)
+            ub = ub.copy()
+            ub[layout.nu + sl.start - layout.tau.stop + np.flatnonzero(~toe_columns)] = 0.0  # heel unloaded
+            A_contact[rows, :nv], b_contact[rows] = _toe_contact_rows(foot, gains.contact_kd)
         else:
-            torque_W = R @ foot.wrench_basis[:3]  # about the sole origin
-            force_W = R @ foot.wrench_basis[3:]
-            A_contact[rows, layout.vdot] = foot.J
+            wrench = foot.rotation @ foot.wrench_basis.reshape(2, 3, -1)  # torque about the sole origin; force
+            torque_W, force_W = wrench[0], wrench[1]
+            A_contact[rows, :nv] = foot.J
             b_contact[rows] = -foot.Jdot_v - gains.contact_kd * foot.velocity
-        A_eom[:, sl] = -(foot.J[:3].T @ torque_W + foot.J[3:].T @ force_W)
+        A_eom[:, sl] = -(foot.J.T @ np.vstack([torque_W, force_W]))
         force_rows[i] = force_W
         moment_rows.append(torque_W + skew(foot.position - data.com) @ force_W)  # about the CoM
         normal_rows.append(force_W[2])  # vertical component
-    rho = layout.rho()
+    # Force-level tasks on rho, stacked: eq. (54) (the sum of the contact forces against
+    # F_ext,d of (34)), the centroidal angular momentum damping through the contact
+    # moments about the CoM, the load share between two supporting feet.
     if n_contact:
-        # Eq. (54): the sum of the contact forces against F_ext,d (34).
-        _add_ls(H, g, rho, np.hstack(list(force_rows.values())), data.force_external_desired,
-                weights.force_external)
-        # Centroidal angular momentum damping through the contact moments about the CoM.
-        _add_ls(H, g, rho, np.hstack(moment_rows), -gains.angular_momentum_kd * data.angular_momentum,
-                weights.angular_momentum_rate)
-    # Load share between two supporting feet.
-    if data.load_share is not None and n_contact == 2:
-        s = [data.load_share[i] for i in layout.contact_feet]
-        row = np.hstack([s[1] * normal_rows[0], -s[0] * normal_rows[1]])[None, :]
-        _add_ls(H, g, rho, row, np.zeros(1), weights.load_share)
-    # Swing foot.
-    vd = layout.vdot
+        blocks = [np.hstack(list(force_rows.values())), np.hstack(moment_rows)]
+        targets = [data.force_external_desired, -gains.angular_momentum_kd * data.angular_momentum]
+        w = [weights.force_external] * 3 + [weights.angular_momentum_rate] * 3
+        if data.load_share is not None and n_contact == 2:
+            s = [data.load_share[i] for i in layout.contact_feet]
+            blocks.append(np.hstack([s[1] * normal_rows[0], -s[0] * normal_rows[1]])[None, :])
+            targets.append(np.zeros(1))
+            w.append(weights.load_share)
+        _add_ls(H, g, layout.rho(), np.vstack(blocks), np.concatenate(targets), np.array(w))
+    # Acceleration-level tasks on v_dot, stacked: swing foot, pelvis and torso orientation.
+    blocks, targets, w = [], [], []
     if data.swing is not None:
         sw = data.swing
         foot = data.feet[sw.foot]
@@ -288,21 +316,19 @@ def assemble(data: QpInput, layout: QpLayout, limits: QpLimits, weights: QpWeigh
                  + gains.swing_rot_kd * (sw.angular_velocity - foot.velocity[:3]))
         acc = (sw.acceleration + gains.swing_kp * (sw.position - foot.position)
                + gains.swing_kd * (sw.velocity - foot.velocity[3:]))
-        _add_ls(H, g, vd, foot.J[:3], alpha - foot.Jdot_v[:3], weights.swing_angular)
-        _add_ls(H, g, vd, foot.J[3:], acc - foot.Jdot_v[3:], weights.swing_linear)
-    # Pelvis / torso orientation.
-    for task, w, kp, kd in data.orientation_tasks:
+        blocks.append(foot.J)
+        targets += [alpha - foot.Jdot_v[:3], acc - foot.Jdot_v[3:]]
+        w += [weights.swing_angular] * 3 + [weights.swing_linear] * 3
+    for task, weight, kp, kd in data.orientation_tasks:
         alpha = kp * rotation_error(task.rotation_desired, task.rotation) - kd * task.angular_velocity
-        _add_ls(H, g, vd, task.J, alpha - task.Jdot_v, w)
-    # Posture.
-    idx = limits.posture_v_indices
+        blocks.append(task.J)
+        targets.append(alpha - task.Jdot_v)
+        w += [weight] * 3
+    if blocks:
+        _add_ls(H, g, layout.vdot, np.vstack(blocks), np.concatenate(targets), np.array(w))
+    # Posture (its weights are on the template's diagonal).
     target = gains.posture_kp * (limits.posture_q_nominal - data.q_posture) - gains.posture_kd * data.v_posture
-    w_post = np.where(limits.posture_is_leg, weights.posture_legs, weights.posture)
-    H[idx, idx] += 2.0 * w_post
-    g[idx] -= 2.0 * w_post * target
-    # Regularization.
-    diag = np.concatenate([np.full(nv, weights.vdot), np.full(nu, weights.tau), np.full(layout.n_rho, weights.rho)])
-    H[np.arange(n), np.arange(n)] += 2.0 * diag
+    g[limits.posture_v_indices] -= 2.0 * tpl.posture_weights * target
     return QpMatrices(A_eom, b_eom, A_contact, b_contact, lb, ub, H, g, force_rows)
 
 
@@ -342,9 +368,8 @@ def _toe_contact_rows(foot: FootState, kd: float):
     return rows, b
 
 
-def _add_ls(H: np.ndarray, g: np.ndarray, cols: slice, A: np.ndarray, b: np.ndarray, w: float) -> None:
-    """Add ``w ||A x[cols] - b||^2`` to ``0.5 x^T H x + g^T x``."""
-    if w == 0.0:
-        return
-    H[cols, cols] += 2.0 * w * (A.T @ A)
-    g[cols] -= 2.0 * w * (A.T @ b)
+def _add_ls(H: np.ndarray, g: np.ndarray, cols: slice, A: np.ndarray, b: np.ndarray, w) -> None:
+    """Add ``sum_i w_i (A_i x[cols] - b_i)^2`` (row weights ``w``) to ``0.5 x^T H x + g^T x``."""
+    WA = (2.0 * np.asarray(w, dtype=float))[:, None] * A
+    H[cols, cols] += A.T @ WA
+    g[cols] -= WA.T @ b

@@ -23,7 +23,7 @@ from pydrake.systems.framework import EventStatus, LeafSystem
 from dcm_drake.core.contact_wrenches import load_share, sole_wrench_basis
 from dcm_drake.core.footstep_plan import FootGeometry, Side
 from dcm_drake.core.force_mapping import (FootState, OrientationTask, QpInput, QpLayout, QpLimits, QpWeights,
-                                          SwingTask, TaskGains, assemble, yaw_rotation)
+                                          SwingTask, TaskGains, assemble, make_template, yaw_rotation)
 from dcm_drake.core.walking_phases import Phase
 from dcm_drake.errors import InvalidInputError, require_positive
 
@@ -75,7 +75,7 @@ class ForceMappingQP(LeafSystem):
         self._actuated_v = np.asarray(model.actuated_v_indices)
         # One program per contact set (both feet, left only, right only), each built
         # once; every tick updates the coefficients of the one that matches the support.
-        self._programs = {contact: _Program(QpLayout(nv, nu, rho_per_foot, contact))
+        self._programs = {contact: _Program(QpLayout(nv, nu, rho_per_foot, contact), self.limits, weights)
                           for contact in ((0, 1), (0,), (1,))}
         self._solver = SOLVERS[solver]()
         self.solver_name = solver
@@ -194,7 +194,7 @@ class ForceMappingQP(LeafSystem):
             program = self._programs.get(contact)
             ok = program is not None
             if ok:
-                qp = assemble(data, program.layout, self.limits, self.weights, self.gains)
+                qp = assemble(data, program.layout, self.limits, self.weights, self.gains, program.template)
                 t_solve = time.perf_counter()
                 sol = program.solve(qp, self._solver, self._options, self._result)
                 solve_ms = 1e3 * (time.perf_counter() - t_solve)
@@ -224,8 +224,9 @@ class ForceMappingQP(LeafSystem):
 class _Program:
     """The ``MathematicalProgram`` of one contact set, built once (Section VII, eq. 53)."""
 
-    def __init__(self, layout: QpLayout):
+    def __init__(self, layout: QpLayout, limits: QpLimits, weights: QpWeights):
         self.layout = layout
+        self.template = make_template(layout, limits, weights)
         n, nv = layout.n, layout.nv
         self.prog = MathematicalProgram()
         x = self.prog.NewContinuousVariables(n, "x")
