@@ -238,7 +238,7 @@ def test_fall_check():
 
 # ---- closed loop -----------------------------------------------------------------------------
 def _run_loop(plan, height, n_preview, adjust=True):
-    w = build_pip_walk(plan, height, PipLoopConfig(k_xi=5.0, n_preview=n_preview), StepAdjusterConfig(enabled=adjust))
+    w = build_pip_walk(plan, height, PipLoopConfig(n_preview=n_preview), StepAdjusterConfig(enabled=adjust))
     sim = Simulator(w.diagram)
     ctx = sim.get_mutable_context()
     w.set_initial_state(ctx)

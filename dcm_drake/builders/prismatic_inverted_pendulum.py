@@ -122,7 +122,7 @@ class PipLoopConfig:
     """Parameters of the closed loop (the paper's values where it gives them).
 
     ``k_xi``: DCM gain [1/s] (not given by the paper for this simulation, see
-    :mod:`dcm_drake.experiments.pip`); ``period``: tick of the footstep source, state
+    :data:`dcm_drake.experiments.pip.DEFAULT_K_XI`); ``period``: tick of the footstep source, state
     machine and step adjuster [s]; ``target_accuracy``: the error-controlled
     integrator's accuracy; ``min_clearance`` / ``max_leg_length``: the fall check [m].
     """
@@ -130,7 +130,7 @@ class PipLoopConfig:
     mass: float = 60.0
     delta_z_vrp: float = 0.8
     g: float = GRAVITY
-    k_xi: float = 5.0
+    k_xi: float = 8.0
     period: float = 1e-3
     n_preview: int | None = DEFAULT_PREVIEW
     target_accuracy: float = 1e-8

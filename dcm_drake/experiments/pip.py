@@ -9,7 +9,7 @@ content.
 
 Choices the paper leaves open (documented in :class:`PipScenarioParams`):
 
-- ``k_xi = 5 /s``: see :data:`DEFAULT_K_XI`;
+- ``k_xi = 8 /s``: see :data:`DEFAULT_K_XI`;
 - the plan: 24 steps of 0.3 m (0.6 m/s), width 0.2 m, right foot first, on the
   terrain of ``models/terrain/pip_terrain.yaml`` (12 s of walking: 5.25 s of it after
   the disturbance ends at 6.75 s, i.e. 10 steps to measure the recovery);
@@ -40,9 +40,25 @@ from dcm_drake.errors import InvalidInputError, require_finite, require_positive
 from dcm_drake.systems.perturbations import ForceWindow
 from dcm_drake.systems.prismatic_inverted_pendulum import VelocityPush
 
-DEFAULT_K_XI = 5.0
-"""DCM gain [1/s] for the PIP walk (the paper gives none for this simulation); see the
-gain study (``diagrams/pip_step_adjustment.py --gain-study``) in the README."""
+DEFAULT_K_XI = 8.0
+"""DCM gain [1/s] for the PIP walk (the paper gives none for this simulation).
+
+The paper notes that robustness grows with ``k_xi``. Gain study on the paper's
+schedule (``diagrams/pip_step_adjustment.py --gain-study 2,3,5,8,12``; sweeps with step
+adjustment on, 4 N / 0.05 m/s resolution; peak leg force in the paper scenario):
+
+    k_xi [1/s]          2      3      5      8      12     20
+    max force [N]     129.7  129.7  136.1  136.1  139.3    -
+    max push [m/s]     2.62   2.56   2.59   2.88   3.31    -
+    peak leg force      -      -    2.09   2.56   3.22   4.56  (m g)
+
+The unknown force is compensated by foot placement, so its margin hardly depends on
+the gain; the push margin grows with it, and so does the peak leg force (and the cost
+of the simulation: stiffer loop). ``k_xi = 8 /s`` (time constant 0.125 s, a quarter of
+a step: the error along the leg decays to 2 % within a step) is the largest of these
+gains whose peak leg force stays about 2.5 m g, a budget a demanding user would accept
+for a biped's leg; 12 /s buys 15 % more push margin for 3.2 m g.
+"""
 
 PAPER_FORCE_N = 58.86
 PAPER_FORCE_WINDOW = (2.25, 6.75)
