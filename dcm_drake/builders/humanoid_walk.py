@@ -195,7 +195,8 @@ def build_humanoid_walk(plan: FootstepPlan, robot: RobotConfig | None = None,
                                        CentroidalStateEstimator(control_plant, control_instance, b))
     controller = builder.AddNamedSystem("dcm_controller", DcmController(s.k_xi, dz, mass, s.g))
     swing = builder.AddNamedSystem("swing_foot_trajectory", SwingFootTrajectory(
-        s.swing_clearance, s.swing_travel, terrain, plan.foot.length))
+        control_plant, control_model, s.swing_clearance, s.swing_travel, terrain, plan.foot.length,
+        s.control_period, event_offset=2e-3 * s.control_period))
     qp = builder.AddNamedSystem("force_mapping_qp", ForceMappingQP(
         control_plant, control_model, plan.foot, period=s.control_period, weights=s.weights, gains=s.gains,
         mu=s.mu, solver=s.solver))
@@ -211,6 +212,7 @@ def build_humanoid_walk(plan: FootstepPlan, robot: RobotConfig | None = None,
     builder.Connect(gen.GetOutputPort("dcm_desired"), controller.GetInputPort("dcm_desired"))
     builder.Connect(gen.GetOutputPort("dcm_velocity_desired"), controller.GetInputPort("dcm_velocity_desired"))
     builder.Connect(sm.GetOutputPort("support"), swing.GetInputPort("support"))
+    builder.Connect(state, swing.GetInputPort("plant_state"))
     builder.Connect(state, qp.GetInputPort("plant_state"))
     if s.toe_off:
         knees = {1.0: control_model.left_foot.knee_q_index, -1.0: control_model.right_foot.knee_q_index}

@@ -47,6 +47,25 @@ class SwingSample:
     yaw: float
     yaw_rate: float
     yaw_acceleration: float
+    rotation: np.ndarray  # desired R_WS
+    angular_velocity: np.ndarray  # world frame
+    angular_acceleration: np.ndarray
+
+
+def rpy_rotation(roll: float, pitch: float, yaw: float) -> np.ndarray:
+    """``Rz(yaw) Ry(pitch) Rx(roll)`` (Drake's RollPitchYaw convention)."""
+    cr, sr, cp, sp, cy, sy = (math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch),
+                              math.cos(yaw), math.sin(yaw))
+    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+                     [-sp, cp * sr, cp * cr]])
+
+
+def rpy_angular_velocity(roll: float, pitch: float, yaw: float, rates) -> np.ndarray:
+    """World-frame angular velocity of ``rpy_rotation`` for RPY rates ``(roll', pitch', yaw')``."""
+    dr, dp, dy = rates
+    cy, sy, cp, sp = math.cos(yaw), math.sin(yaw), math.cos(pitch), math.sin(pitch)
+    return np.array([cy * cp * dr - sy * dp, sy * cp * dr + cy * dp, -sp * dr + dy])
 
 
 @dataclass(frozen=True)
@@ -64,6 +83,8 @@ class SwingTrajectory:
     obstacle_height: float = -math.inf
     lift: float = 0.35
     travel_end: float = 0.80
+    start_roll: float = 0.0  # the sole's roll and pitch at liftoff (e.g. after toe-off),
+    start_pitch: float = 0.0  # blended to a flat foot while the foot is lifted
 
     def __post_init__(self):
         object.__setattr__(self, "start", np.asarray(self.start, dtype=float).reshape(3))
@@ -105,4 +126,26 @@ class SwingTrajectory:
         velocity = np.array([delta[0] * ds, delta[1] * ds, dz])
         acceleration = np.array([delta[0] * dds, delta[1] * dds, ddz])
         dyaw = math.remainder(self.end_yaw - self.start_yaw, 2 * math.pi)
-        return SwingSample(position, velocity, acceleration, self.start_yaw + dyaw * s, dyaw * ds, dyaw * dds)
+        yaw, yaw_rate, yaw_acc = self.start_yaw + dyaw * s, dyaw * ds, dyaw * dds
+        rotation, omega, alpha = self._orientation(u, up, dup / (lift * T), ddup / (lift * T) ** 2, yaw, yaw_rate,
+                                                   yaw_acc)
+        return SwingSample(position, velocity, acceleration, yaw, yaw_rate, yaw_acc, rotation, omega, alpha)
+
+    def _orientation(self, u, up, dup, ddup, yaw, yaw_rate, yaw_acc):
+        """Roll and pitch blended from their liftoff values to zero with the lift, yaw as
+        the horizontal motion; angular velocity exact, angular acceleration too (the
+        derivative of :func:`rpy_angular_velocity`)."""
+        r0, p0 = self.start_roll, self.start_pitch
+        roll, pitch = r0 * (1.0 - up), p0 * (1.0 - up)
+        rates = (-r0 * dup, -p0 * dup, yaw_rate)
+        accs = (-r0 * ddup, -p0 * ddup, yaw_acc)
+        rotation = rpy_rotation(roll, pitch, yaw)
+        omega = rpy_angular_velocity(roll, pitch, yaw, rates)
+        # d/dt of rpy_angular_velocity: the E(rpy) rpy_ddot term plus dE/dt rpy_dot.
+        dr, dp, dy = rates
+        cy, sy, cp, sp = math.cos(yaw), math.sin(yaw), math.cos(pitch), math.sin(pitch)
+        alpha = rpy_angular_velocity(roll, pitch, yaw, accs) + np.array([
+            -sy * dy * cp * dr - cy * sp * dp * dr - cy * dy * dp,
+            cy * dy * cp * dr - sy * sp * dp * dr - sy * dy * dp,
+            -cp * dp * dr])
+        return rotation, omega, alpha

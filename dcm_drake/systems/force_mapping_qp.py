@@ -159,8 +159,7 @@ class ForceMappingQP(LeafSystem):
         if ref is not None and support.phase is Phase.SINGLE_SUPPORT:
             s = ref.sample
             swing = SwingTask(0 if ref.side is Side.LEFT else 1, s.position, s.velocity, s.acceleration,
-                              yaw_rotation(s.yaw), np.array([0.0, 0.0, s.yaw_rate]),
-                              np.array([0.0, 0.0, s.yaw_acceleration]))
+                              s.rotation, s.angular_velocity, s.angular_acceleration)
         return QpInput(
             M=plant.CalcMassMatrix(ctx),
             bias=plant.CalcBiasTerm(ctx) - plant.CalcGravityGeneralizedForces(ctx),

@@ -1,4 +1,4 @@
-"""Swing-foot trajectories as a Drake system (liftoff to touchdown, flat foot)."""
+"""Swing-foot trajectories as a Drake system (liftoff to touchdown, flat foot at touchdown)."""
 
 from __future__ import annotations
 
@@ -6,7 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.systems.framework import LeafSystem, ValueProducer
+from pydrake.math import RollPitchYaw
+from pydrake.systems.framework import EventStatus, LeafSystem, ValueProducer
 
 from dcm_drake.core.footstep_plan import Side
 from dcm_drake.core.swing_trajectory import SwingSample, SwingTrajectory
@@ -14,49 +15,106 @@ from dcm_drake.core.walking_phases import Phase
 from dcm_drake.errors import InvalidInputError, require_finite
 from dcm_drake.systems.walking_state_machine import SupportState
 
+_LATCH = 7  # step of the latched liftoff, sole position (3), roll, pitch, yaw
+
 
 @dataclass(frozen=True)
 class SwingReference:
     """Desired sole motion of the swing foot ``side`` at the current time."""
 
+    side: Side
+    sample: SwingSample
+
     def __deepcopy__(self, memo):
         return self  # immutable: Drake's copies of abstract values may share it
 
 
-    side: Side
-    sample: SwingSample
-
-
 class SwingFootTrajectory(LeafSystem):
-    """Input ``support`` (abstract :class:`SupportState`). Output ``swing_reference``
-    (abstract :class:`SwingReference`, ``None`` unless in single support).
+    """Inputs ``support`` (abstract :class:`SupportState`) and ``plant_state``. Outputs
+    ``swing_reference`` (abstract :class:`SwingReference`, ``None`` unless in single
+    support) and ``swing_position_desired`` (for logs).
 
-    In ``SS_k`` the swing sole moves from where it stood to ``support.swing_target``
-    (the current plan's foothold, so an adjusted step is followed at once) over the
-    single-support duration: :class:`~dcm_drake.core.swing_trajectory.SwingTrajectory`
-    (lifted ``clearance`` above the higher foothold, carried, set down with zero velocity
-    and acceleration, the foot kept flat, yaw interpolated). It is also lifted above the
-    highest ground under the path: from ``terrain`` (a :class:`~dcm_drake.core.terrain.Terrain`)
-    when given, otherwise the stance foot's height (the tread it stands on). The
-    trajectory is rebuilt only when ``support`` changes (a Drake cache entry).
+    In ``SS_k`` the swing sole moves from where it actually was at liftoff (latched in
+    the discrete state when the single support starts: after a toe-off the foot leaves
+    pitched and raised) to ``support.swing_target`` (the current plan's foothold, so an
+    adjusted step is followed at once) over the single-support duration:
+    :class:`~dcm_drake.core.swing_trajectory.SwingTrajectory` (lifted ``clearance``
+    above the higher foothold, carried, set down flat with zero velocity and
+    acceleration, yaw interpolated, the liftoff roll and pitch blended out during the
+    lift). It is also lifted above the highest ground under the path: from ``terrain``
+    (a :class:`~dcm_drake.core.terrain.Terrain`) when given, otherwise the stance foot's
+    height (the tread it stands on).
+
+    ``plant`` / ``model``: the controller's robot model, for the sole poses. The latch
+    ticks ``event_offset`` after the control ticks (after the state machine's), so it
+    sees the new single support and runs on its own (no cache invalidation elsewhere).
     """
 
-    def __init__(self, clearance: float = 0.06, travel: tuple[float, float] = (0.15, 0.80), terrain=None,
-                 foot_length: float = 0.22):
+    def __init__(self, plant, model, clearance: float = 0.06, travel: tuple[float, float] = (0.15, 0.80),
+                 terrain=None, foot_length: float = 0.22, period: float = 1e-3, event_offset: float = 2e-6):
         super().__init__()
-        self.terrain = terrain
-        self.foot_margin = 0.5 * float(foot_length) + 0.02
         require_finite("SwingFootTrajectory.clearance", clearance)
         if clearance < 0:
             raise InvalidInputError("SwingFootTrajectory.clearance", "must be >= 0 m", clearance)
         self.clearance = float(clearance)
         self.travel = (float(travel[0]), float(travel[1]))
+        self.terrain = terrain
+        self.foot_margin = 0.5 * float(foot_length) + 0.02
+        self._plant, self._model = plant, model
+        self._context = plant.CreateDefaultContext()
+        nx = plant.num_positions() + plant.num_velocities()
         self._support = self.DeclareAbstractInputPort("support", AbstractValue.Make(None))
+        self._state = self.DeclareVectorInputPort("plant_state", nx)
+        self._latch = self.DeclareDiscreteState(np.full(_LATCH, np.nan))
         self._trajectory = self.DeclareCacheEntry(
             "swing_trajectory", ValueProducer(allocate=lambda: AbstractValue.Make(None), calc=self._calc_trajectory),
-            prerequisites_of_calc={self.input_port_ticket(self._support.get_index())})
+            prerequisites_of_calc={self.input_port_ticket(self._support.get_index()),
+                                   self.discrete_state_ticket(self._latch)})
         self.DeclareAbstractOutputPort("swing_reference", lambda: AbstractValue.Make(None), self._calc_reference)
         self.DeclareVectorOutputPort("swing_position_desired", 4, self._calc_position)
+        self.DeclarePeriodicDiscreteUpdateEvent(period, event_offset, self._update_latch)
+
+    def _update_latch(self, context, discrete_state):
+        support: SupportState = self._support.Eval(context)
+        latched = context.get_discrete_state(self._latch).value()
+        if support.phase is not Phase.SINGLE_SUPPORT or latched[0] == support.step:
+            return EventStatus.DidNothing()
+        self._plant.SetPositionsAndVelocities(self._context, self._state.Eval(context))
+        foot = self._model.foot(support.swing_side.value)
+        X = foot.sole_frame.CalcPoseInWorld(self._context)
+        rpy = RollPitchYaw(X.rotation())
+        discrete_state.set_value(self._latch, np.array([support.step, *X.translation(), rpy.roll_angle(),
+                                                        rpy.pitch_angle(), rpy.yaw_angle()]))
+        return EventStatus.Succeeded()
+
+    def _calc_trajectory(self, context, value):
+        support: SupportState = self._support.Eval(context)
+        if support.phase is not Phase.SINGLE_SUPPORT:
+            value.set_value(None)
+            return
+        latched = context.get_discrete_state(self._latch).value()
+        planned = support.foot(support.swing_side)
+        if latched[0] == support.step:  # where the foot really left the ground
+            start, roll, pitch = latched[1:4], latched[4], latched[5]
+        else:  # before the latch ticks (2 us into the phase): the planned foothold
+            start, roll, pitch = planned.position, 0.0, 0.0
+        target = support.swing_target
+        if self.terrain is not None:
+            obstacle = self.terrain.max_height_along(start, target.position, self.foot_margin)
+        else:
+            obstacle = max(support.stance_foot.position[2], planned.position[2])
+        value.set_value((support.swing_side, SwingTrajectory(
+            start, target.position, planned.yaw, target.yaw, support.phase_start, support.phase_duration,
+            self.clearance, self.travel[0], obstacle, travel_end=self.travel[1], start_roll=roll,
+            start_pitch=pitch)))
+
+    def _calc_reference(self, context, output):
+        trajectory = self._trajectory.Eval(context)
+        if trajectory is None:
+            output.set_value(None)
+            return
+        side, swing = trajectory
+        output.set_value(SwingReference(side, swing.evaluate(context.get_time())))
 
     def _calc_position(self, context, output):
         """``[x, y, z, side]`` of the desired swing sole (side +1 left, -1 right; 0 and NaN
@@ -66,26 +124,3 @@ class SwingFootTrajectory(LeafSystem):
             output.SetFromVector([np.nan, np.nan, np.nan, 0.0])
         else:
             output.SetFromVector([*ref.sample.position, ref.side.sign])
-
-    def _calc_trajectory(self, context, value):
-        support: SupportState = self._support.Eval(context)
-        if support.phase is not Phase.SINGLE_SUPPORT:
-            value.set_value(None)
-            return
-        start = support.foot(support.swing_side)
-        target = support.swing_target
-        if self.terrain is not None:
-            obstacle = self.terrain.max_height_along(start.position, target.position, self.foot_margin)
-        else:
-            obstacle = support.stance_foot.position[2]
-        value.set_value((support.swing_side, SwingTrajectory(
-            start.position, target.position, start.yaw, target.yaw, support.phase_start, support.phase_duration,
-            self.clearance, self.travel[0], obstacle, travel_end=self.travel[1])))
-
-    def _calc_reference(self, context, output):
-        trajectory = self._trajectory.Eval(context)
-        if trajectory is None:
-            output.set_value(None)
-            return
-        side, swing = trajectory
-        output.set_value(SwingReference(side, swing.evaluate(context.get_time())))
