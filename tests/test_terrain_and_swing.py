@@ -109,3 +109,26 @@ def test_swing_trajectory_rejects_bad_parameters():
         SwingTrajectory([0, 0, 0], [0.3, 0, 0], 0, 0, 0, 0.5, clearance=-0.1)
     with pytest.raises(InvalidInputError, match="start"):
         SwingTrajectory([math.nan, 0, 0], [0.3, 0, 0], 0, 0, 0, 0.5)
+
+
+def test_swing_from_a_pitched_liftoff_blends_to_a_flat_landing():
+    """After a toe-off the foot leaves the ground pitched: the desired orientation starts
+    there, is flat from the end of the lift on, and its angular velocity and acceleration
+    are the derivatives of the rotation."""
+    s = SwingTrajectory([0, 0, 0.05], [0.8, 0, 0], 0.1, 0.4, 0.0, 0.6, start_roll=0.05, start_pitch=0.6)
+    from dcm_drake.core.swing_trajectory import rpy_rotation
+
+    np.testing.assert_allclose(s.evaluate(0.0).rotation, rpy_rotation(0.05, 0.6, 0.1), atol=1e-12)
+    np.testing.assert_allclose(s.evaluate(0.6).rotation, rpy_rotation(0.0, 0.0, 0.4), atol=1e-12)
+    np.testing.assert_allclose(s.evaluate(0.0).angular_velocity, 0.0, atol=1e-12)
+
+    def vee(M):
+        return 0.5 * np.array([M[2, 1] - M[1, 2], M[0, 2] - M[2, 0], M[1, 0] - M[0, 1]])
+
+    h = 1e-6
+    for t in (0.03, 0.1, 0.2, 0.45):
+        e = s.evaluate(t)
+        w = vee((s.evaluate(t + h).rotation - s.evaluate(t - h).rotation) / (2 * h) @ e.rotation.T)
+        np.testing.assert_allclose(e.angular_velocity, w, atol=1e-7)
+        a = (s.evaluate(t + h).angular_velocity - s.evaluate(t - h).angular_velocity) / (2 * h)
+        np.testing.assert_allclose(e.angular_acceleration, a, atol=1e-5)

@@ -115,3 +115,15 @@ def test_rough_terrain(tmp_path):
     s = json.loads((tmp_path / "rough_summary.json").read_text())
     assert not s["fell"] and s["steps_completed"] == 11
     assert s["foothold_error_max"] < 0.02 and s["dcm_error_rms"] < 0.03 and s["qp_failures"] == 0
+
+
+@pytest.mark.slow
+def test_toe_off_lengthens_the_longest_step_by_20_percent():
+    """Six-step walks: flat-footed CDS walks 0.65 m steps but falls at 0.70 m; heel-to-toe
+    with toe-off walks 0.80 m (> 1.2 x 0.65 m). The full sweep is diagrams/long_steps.py."""
+    from dcm_drake.experiments.long_steps import run_one
+
+    settings = WalkSettings()
+    assert not run_one(("cds", False, 0.65, settings))["fell"]
+    assert run_one(("cds", False, 0.70, settings))["fell"]
+    assert not run_one(("ht", True, 0.80, settings))["fell"]
