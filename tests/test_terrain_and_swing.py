@@ -132,3 +132,32 @@ def test_swing_from_a_pitched_liftoff_blends_to_a_flat_landing():
         np.testing.assert_allclose(e.angular_velocity, w, atol=1e-7)
         a = (s.evaluate(t + h).angular_velocity - s.evaluate(t - h).angular_velocity) / (2 * h)
         np.testing.assert_allclose(e.angular_acceleration, a, atol=1e-5)
+
+
+def test_terrain_models_are_up_to_date_and_parse_in_drake():
+    import importlib.util
+    from pathlib import Path
+
+    from pydrake.geometry import Box, SceneGraph
+    from pydrake.multibody.parsing import Parser
+    from pydrake.multibody.plant import MultibodyPlant
+
+    from dcm_drake.experiments.terrain_walks import FIG17_STAIRS
+
+    folder = Path(__file__).resolve().parents[1] / "models" / "terrain"
+    spec = importlib.util.spec_from_file_location("make_terrain", folder / "make_terrain.py")
+    make = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(make)
+    assert make.main(["--check"]) == 0
+    plant = MultibodyPlant(0.0)
+    scene_graph = SceneGraph()
+    plant.RegisterAsSourceForSceneGraph(scene_graph)
+    Parser(plant).AddModels(str(folder / "fig17_stairs.sdf"))
+    plant.Finalize()
+    inspector = scene_graph.model_inspector()
+    tops = []
+    for g in inspector.GetAllGeometryIds():
+        shape = inspector.GetShape(g)
+        if isinstance(shape, Box) and inspector.GetProximityProperties(g) is not None:
+            tops.append(inspector.GetPoseInFrame(g).translation()[2] + shape.height() / 2)
+    np.testing.assert_allclose(sorted(tops)[1:], sorted(FIG17_STAIRS.tread_heights()), atol=1e-6)  # + floor

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
 
 from dcm_drake.builders.humanoid_walk import WalkSettings
 from dcm_drake.core.footstep_plan import FIG17_HEIGHT_DIFFERENCES_CM
