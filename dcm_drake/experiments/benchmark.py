@@ -210,11 +210,12 @@ def format_systems(r: dict) -> str:
     ])
 
 
-def bench_walk(n_steps: int = 10, profile_seconds: float = 2.0) -> dict:
+def bench_walk(n_steps: int = 10, profile_seconds: float = 2.0, stairs: bool = True) -> dict:
     """Issue 5: the default walk (10 x 0.3 m, CDS) at 1 kHz: the QP's time per tick (the
     whole update: dynamics from the plant, assembly, solve; and the solver call alone),
     median and p99, the controller's total per tick, the closed-loop real-time factor; and
-    where the time goes (a cProfile of a further ``profile_seconds`` of walking)."""
+    where the time goes (a cProfile of a further ``profile_seconds`` of walking). With
+    ``stairs``, also the real-time factor of the Fig. 17 staircase (heel-to-toe)."""
     import cProfile
     import pstats
 
@@ -259,6 +260,12 @@ def bench_walk(n_steps: int = 10, profile_seconds: float = 2.0) -> dict:
     out["closed_loop_ms_per_tick"] = 1.0 / result.summary["real_time_factor"]
     out["plant_ms_per_step"] = 1e3 * plant_step_time(plan)
     out["controller_total_ms_per_tick"] = out["closed_loop_ms_per_tick"] - out["plant_ms_per_step"]
+    if stairs:
+        from dcm_drake.experiments.terrain_walks import FIG17_STAIRS, STAIRS_SETTINGS, run_terrain_walk
+
+        r = run_terrain_walk(FIG17_STAIRS, WalkSettings(generator="ht", **STAIRS_SETTINGS), progress=False)
+        out["stairs_real_time_factor"] = r.summary["real_time_factor"]
+        out["stairs_fell"] = r.summary["fell"]
     return out
 
 
@@ -302,7 +309,8 @@ def format_walk(r: dict) -> str:
              f"p99 {r['qp_solver_ms_p99']:.3f} ms   (goal: QP median <= 0.5 ms)",
              f"  closed loop per simulated ms: {r['closed_loop_ms_per_tick']:.3f} ms wall = plant (SAP) "
              f"{r['plant_ms_per_step']:.3f} ms + controller {r['controller_total_ms_per_tick']:.3f} ms",
-             f"  real-time factor {r['real_time_factor']:.2f}   (goal >= 1.0)",
+             f"  real-time factor {r['real_time_factor']:.2f}   (goal >= 1.0)"
+             + (f"; Fig. 17 stairs (ht): {r['stairs_real_time_factor']:.2f}" if "stairs_real_time_factor" in r else ""),
              f"  where the time goes (cProfile, CPU {r['profile']['cpu_ms_per_tick_profiled']:.2f} ms per tick "
              "with profiling overhead):"]
     for row in r["profile"]["top"]:
