@@ -124,7 +124,7 @@ def record_pip_html(run, path: str | Path, *, fps: float = 30.0) -> Path:
     ends = np.array([f.position for f in run.planned.steps])
     centre = 0.5 * (ends.min(axis=0) + ends.max(axis=0))
     span = float(np.ptp(ends[:, 0])) + 1.0
-    meshcat.SetCameraPose(centre + np.array([-0.15 * span, -0.75 * span, 0.35 * span]), centre + [0, 0, 0.4])
+    meshcat.SetCameraPose(centre + np.array([-0.1 * span, -0.45 * span, 0.22 * span]), centre + [0, 0, 0.4])
     meshcat.StartRecording(frames_per_second=fps, set_visualizations_while_recording=False)
     n_steps = run.planned.n_steps
     for t in frames:
