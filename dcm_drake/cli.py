@@ -532,21 +532,9 @@ def write_generic_log(logs: dict, path: Path) -> None:
 # Figures that live in the diagrams/ scripts
 # ---------------------------------------------------------------------------------------------
 def figure_function(module: str, name: str, script: str):
-    """``name`` from ``dcm_drake.experiments.<module>`` if it is there, else from the
-    repository's ``diagrams/<script>`` (a source checkout). Raises InvalidInputError (for
-    ``--plots``) if neither has it."""
-    mod = importlib.import_module(f"dcm_drake.experiments.{module}")
-    if hasattr(mod, name):
-        return getattr(mod, name)
-    path = REPO_DIR / "diagrams" / script
-    if path.is_file():
-        spec = importlib.util.spec_from_file_location(f"_dcm_walk_diagrams_{path.stem}", path)
-        loaded = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(loaded)
-        if hasattr(loaded, name):
-            return getattr(loaded, name)
-    raise InvalidInputError("--plots", f"the plot function {name} is in neither dcm_drake.experiments.{module} "
-                            f"nor {path} (a source checkout)")
+    """``name`` from ``dcm_drake.experiments.<module>`` (the figures and tables of the
+    paper's experiments live there; ``script`` is the matching ``diagrams/`` script)."""
+    return getattr(importlib.import_module(f"dcm_drake.experiments.{module}"), name)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -22,6 +22,9 @@ class InvalidInputError(ValueError):
             message = f"{field} = {_short(value)}: {bound}"
         super().__init__(message)
 
+    def __reduce__(self):  # picklable, so that errors cross process pools
+        return (type(self), (self.field, self.bound, self.value))
+
 
 def _short(value: object) -> str:
     text = repr(value) if not isinstance(value, float) else f"{value:.6g}"

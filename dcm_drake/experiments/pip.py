@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from pathlib import Path
 from dataclasses import dataclass
 
 import numpy as np
@@ -400,3 +401,126 @@ def run_pip_comparison(params: PipScenarioParams = PipScenarioParams(), *, sweep
     without = run_pip_scenario(params.replace(step_adjustment=False))
     sweeps = run_pip_sweeps(params, jobs=jobs, log=log, **sweep_options) if sweep else {}
     return comparison_summary(with_adj, without, sweeps), sweeps
+
+
+# ---- the summary table and Figs. 14, 15 ---------------------------------------------------
+KEYS = ("fell", "steps_taken", "steps_to_recover", "final_dcm_error")
+
+
+def format_run(name: str, s: dict) -> str:
+    lines = [f"{name}:"]
+    fe = ", ".join(f"{e:.3f}" for e in s["foothold_error"])
+    lines.append(f"  fell = {s['fell']}" + (f" (at t = {s['fall_time']:.3f} s: {s['fall_reason']})" if s["fell"] else ""))
+    lines.append(f"  steps_taken = {s['steps_taken']} of {s['plan_steps']}")
+    lines.append(f"  foothold_error [m] = [{fe}]")
+    lines.append(f"  steps_to_recover = {s['steps_to_recover']}  (disturbance over at {s['disturbance_end']:g} s)")
+    lines.append(f"  final_dcm_error = {s['final_dcm_error']:.3g} m")
+    extra = (f"  max foothold error {s['max_foothold_error']:.3f} m, max DCM error {s['max_dcm_error']:.3f} m, "
+             f"min ground clearance {s['min_ground_clearance']:.3f} m, max leg {s['max_leg_length']:.3f} m, "
+             f"max leg force {s['max_leg_force_over_weight']:.2f} m g")
+    lines.append(extra)
+    timing = (f"  simulated {s['simulated_time_s']:.3f} s in {s['wall_time_s']:.2f} s wall "
+              f"(real-time factor {s['real_time_factor']:.2f})")
+    if "n_predictions" in s:
+        timing += (f"; {s['n_predictions']} forward predictions, {s['prediction_wall_time_s']:.2f} s "
+                   f"({1e3 * s['prediction_wall_time_s'] / max(s['n_predictions'], 1):.1f} ms each)")
+    lines.append(timing)
+    return "\n".join(lines)
+
+
+def _shade(ax, params):
+    t0, t1 = params.force_window
+    if params.force_N:
+        ax.axvspan(t0, t1, color="tab:red", alpha=0.07, lw=0)
+    for p in params.pushes():
+        ax.axvline(p.time, color="tab:purple", lw=0.8, ls=":")
+
+
+def plot_fig14(run, path: Path, title: str) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    t, dcm = run.logs["dcm"]
+    _, dcm_d = run.logs["dcm_desired"]
+    _, ecmp = run.logs["ecmp_feasible"]
+    _, ecmp_d = run.logs["ecmp_desired"]
+    _, ecmp_c = run.logs["ecmp_command"]
+    keep = t > 0.0
+    t, dcm, dcm_d, ecmp, ecmp_d, ecmp_c = (a[keep] for a in (t, dcm, dcm_d, ecmp, ecmp_d, ecmp_c))
+    fig, axes = plt.subplots(2, 3, figsize=(14, 7), sharex=True)
+    for j, axis in enumerate("xyz"):
+        ax = axes[0, j]
+        ax.plot(t, dcm_d[:, j], color="k", lw=1.2, label="desired DCM")
+        ax.plot(t, dcm[:, j], color="tab:blue", lw=1.2, label="real DCM")
+        ax.set_ylabel(f"DCM {axis} [m]")
+        ax = axes[1, j]
+        ax.plot(t, ecmp_d[:, j], color="k", lw=1.2, label="desired eCMP (point foot)")
+        ax.plot(t, ecmp[:, j], color="tab:pink", lw=1.2, label="real eCMP (projected, 55)")
+        ax.plot(t, ecmp_c[:, j], color="tab:pink", lw=0.6, ls="--", alpha=0.6, label="commanded eCMP (32)")
+        ax.set_ylabel(f"eCMP {axis} [m]")
+        ax.set_xlabel("t [s]")
+        for a in axes[:, j]:
+            _shade(a, run.params)
+            a.grid(True, alpha=0.3)
+    axes[0, 0].legend(loc="best", fontsize=8)
+    axes[1, 0].legend(loc="best", fontsize=8)
+    lo = np.nanmin(ecmp_d, axis=0) - 0.6
+    hi = np.nanmax(ecmp_d, axis=0) + 0.6
+    for j in range(3):
+        axes[1, j].set_ylim(lo[j], hi[j])
+    fig.suptitle(f"Fig. 14 (PIP): desired vs real DCM (top) and eCMP (bottom) -- {title}\n"
+                 "red band: unknown lateral force; dotted: pushes")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_fig15(runs: dict, path: Path) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig = plt.figure(figsize=(13, 5.2 * len(runs)))
+    for n, (title, run) in enumerate(runs.items()):
+        ax = fig.add_subplot(len(runs), 1, n + 1, projection="3d")
+        x0, x1, y0, y1, _ = run.terrain.mesh_extent
+        X, Y = np.meshgrid(np.linspace(max(x0, -0.5), min(x1, run.planned.steps[-1].position[0] + 0.8), 80),
+                           np.linspace(-0.9, 0.9, 25))
+        ax.plot_surface(X, Y, run.terrain.height(X, Y), color="0.75", alpha=0.35, lw=0, rstride=1, cstride=1)
+        t, state = run.logs["state"]
+        _, dcm = run.logs["dcm"]
+        keep = t > 0.0
+        ax.plot(*state[keep, :3].T, color="tab:green", lw=1.5, label="CoM")
+        ax.plot(*dcm[keep].T, color="tab:blue", lw=0.8, alpha=0.7, label="DCM")
+        planned = np.array([f.position for f in run.planned.steps])
+        walked = np.array([f.position for f in run.walked.steps[:run.summary["steps_taken"]]]).reshape(-1, 3)
+        ax.scatter(*planned.T, color="k", s=14, label="preplanned footholds")
+        if len(walked):
+            ax.scatter(*walked.T, color="tab:red", s=18, label="actual footholds")
+        # disturbances: red lines = the unknown force (every 0.1 s), purple = pushes
+        for w in run.walk.force_windows:
+            for tt in np.arange(w.t_start, min(w.t_end, t[-1]), 0.1):
+                i = np.searchsorted(t, tt)
+                c = state[i, :3]
+                ax.plot(*np.array([c, c + 0.006 * np.asarray(w.force)]).T, color="tab:red", lw=0.8)
+        for push in run.walk.pushes:
+            if push.time <= t[-1]:
+                i = np.searchsorted(t, push.time)
+                c = state[i, :3]
+                ax.plot(*np.array([c, c + 0.4 * np.asarray(push.delta_velocity)]).T, color="tab:purple", lw=2.5)
+        ax.set_xlim(X.min(), X.max())
+        ax.set_ylim(Y.min(), Y.max())
+        ax.set_zlim(-0.2, 1.6)
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]", labelpad=8)
+        ax.set_zlabel("z [m]")
+        ax.set_yticks([-0.8, 0.0, 0.8])
+        ax.set_title(title + (f" (fell at {run.fall_time:.2f} s)" if run.fall_time else ""))
+        ax.view_init(elev=24, azim=-70)
+        ax.set_box_aspect((np.ptp(X), 1.5 * np.ptp(Y), 2.0), zoom=1.3)
+        ax.legend(loc="upper left", fontsize=8)
+    fig.suptitle("Fig. 15 (PIP): path, footholds and terrain; red: unknown lateral force, purple: pushes")
+    fig.subplots_adjust(left=0.0, right=1.0, bottom=0.02, top=0.94, hspace=0.05)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

@@ -13,7 +13,7 @@ pip:
   t_step: 0.5
   mass: 60.0
   delta_z_vrp: 0.8
-  k_xi: 5.0
+  k_xi: 8.0
   force_N: 58.86              # the unknown lateral force, from 2.25 s to 6.75 s
   force_direction: [0.0, 1.0, 0.0]
   force_window: [2.25, 6.75]

@@ -90,32 +90,8 @@ class PredictedTransition:
 
 
 def set_walking_state(state_machine: WalkingStateMachine, context, walking_state: WalkingState) -> None:
-    """Put ``walking_state`` into a :class:`WalkingStateMachine`'s context.
-
-    Uses the machine's ``set_walking_state`` if it has one; otherwise its documented
-    storage: one abstract state holding the :class:`WalkingState`, or one discrete-state
-    vector written by the module's ``encode_state``. Anything else raises (rather than
-    writing into the wrong state).
-    """
-    setter = getattr(state_machine, "set_walking_state", None)
-    if setter is not None:
-        setter(context, walking_state)
-        return
-    from dcm_drake.systems import walking_state_machine as wsm
-
-    if context.num_abstract_states() == 1 and context.num_discrete_state_groups() == 0:
-        context.get_mutable_abstract_state(0).set_value(walking_state)
-    elif (context.num_discrete_state_groups() == 1 and context.num_abstract_states() == 0
-          and hasattr(wsm, "encode_state") and hasattr(state_machine, "capacity")):
-        context.SetDiscreteState(0, wsm.encode_state(walking_state, state_machine.capacity))
-    else:
-        raise RuntimeError("WalkingStateMachine: unknown state layout; add WalkingStateMachine.set_walking_state")
-    back = state_machine.get_walking_state(context)
-    if (back.phase is not walking_state.phase or back.step != walking_state.step
-            or back.phase_start != walking_state.phase_start
-            or not np.array_equal(back.left.position, walking_state.left.position)
-            or not np.array_equal(back.right.position, walking_state.right.position)):
-        raise RuntimeError("WalkingStateMachine: the walking state did not round-trip")
+    """Put ``walking_state`` into a :class:`WalkingStateMachine`'s context."""
+    state_machine.set_walking_state(context, walking_state)
 
 
 class TransitionPredictor:

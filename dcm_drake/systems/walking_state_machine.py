@@ -174,6 +174,15 @@ class WalkingStateMachine(LeafSystem):
     def get_walking_state(self, context) -> WalkingState:
         return self._state(context)
 
+    def set_walking_state(self, context, state: WalkingState) -> None:
+        """Put ``state`` into this machine's ``context`` (e.g. to start a prediction from
+        another diagram's state)."""
+        if state.window is not None and len(state.window.feet) > self.capacity:
+            raise InvalidInputError("WalkingStateMachine.set_walking_state",
+                                    f"the window has {len(state.window.feet)} feet; the machine holds {self.capacity}",
+                                    len(state.window.feet))
+        context.SetDiscreteState(self._xd, encode_state(state, self.capacity))
+
     def _calc_time_in_phase(self, context, output):
         output.SetAtIndex(0, context.get_time() - self._state(context).phase_start)
 
