@@ -2,16 +2,10 @@
 
 import numpy as np
 import pytest
-from pydrake.multibody.plant import MultibodyPlant
-from pydrake.systems.framework import DiagramBuilder
 
-from dcm_drake.builders.humanoid_walk import initial_standing_configuration
 from dcm_drake.core.contact_wrenches import friction_pyramid, sole_wrench_basis, wrench_basis
-from dcm_drake.core.footstep_plan import straight_walk
 from dcm_drake.core.walking_phases import Phase
 from dcm_drake.errors import InvalidInputError
-from dcm_drake.robot_config import load_robot_config
-from dcm_drake.robot_model import RobotModel, add_robot
 from dcm_drake.systems.force_mapping_qp import ForceMappingQP
 from dcm_drake.systems.walking_state_machine import SupportState
 
@@ -19,18 +13,8 @@ G = 9.81
 
 
 @pytest.fixture(scope="module")
-def robot():
-    config = load_robot_config()
-    plant = MultibodyPlant(0.0)
-    instance = add_robot(plant, config)
-    plant.Finalize()
-    model = RobotModel.build(plant, config, instance)
-    plan = straight_walk(2, 0.3, 0.19)
-    q0 = initial_standing_configuration(plant, model, plan)
-    ctx = plant.CreateDefaultContext()
-    plant.SetPositions(ctx, q0)
-    return dict(plant=plant, model=model, plan=plan, q0=q0, com=plant.CalcCenterOfMassPositionInWorld(ctx),
-                mass=plant.CalcTotalMass(ctx))
+def robot(standing_robot):
+    return standing_robot
 
 
 def solve(robot, f_ext, *, mu=None, support=None, ecmp=None):

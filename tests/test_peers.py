@@ -11,27 +11,10 @@ G = 9.81
 
 
 @pytest.fixture(scope="module")
-def robot():
-    from pydrake.multibody.plant import MultibodyPlant
-
-    from dcm_drake.builders.humanoid_walk import initial_standing_configuration
-    from dcm_drake.core.footstep_plan import straight_walk
+def robot(standing_robot):
     from dcm_drake.experiments.peers.tsid_qp import TsidQP
-    from dcm_drake.robot_config import load_robot_config
-    from dcm_drake.robot_model import RobotModel, add_robot
 
-    config = load_robot_config()
-    plant = MultibodyPlant(0.0)
-    instance = add_robot(plant, config)
-    plant.Finalize()
-    model = RobotModel.build(plant, config, instance)
-    plan = straight_walk(2, 0.3, 0.19)
-    q0 = initial_standing_configuration(plant, model, plan)
-    ctx = plant.CreateDefaultContext()
-    plant.SetPositions(ctx, q0)
-    return dict(plant=plant, model=model, plan=plan, x0=np.concatenate([q0, np.zeros(model.nv)]),
-                com=plant.CalcCenterOfMassPositionInWorld(ctx), mass=plant.CalcTotalMass(ctx),
-                tsid=TsidQP(model))
+    return dict(standing_robot, tsid=TsidQP(standing_robot["model"]))
 
 
 def ours(robot, support):

@@ -20,6 +20,7 @@ from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant, Multibody
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput, Multiplexer, VectorLogSink, ZeroOrderHold
 
+from dcm_drake.builders import connect_walking_pipeline
 from dcm_drake.core.dcm import GRAVITY, dcm_time_constant
 from dcm_drake.core.dcm_trajectory import check_generator_for_plan
 from dcm_drake.core.footstep_plan import FootstepPlan
@@ -203,9 +204,7 @@ def build_humanoid_walk(plan: FootstepPlan, robot: RobotConfig | None = None,
     sensor = builder.AddNamedSystem("contact_force_sensor", ContactForceSensor(plant, model))
 
     state = plant.get_state_output_port(instance)
-    builder.Connect(source.GetOutputPort("footstep_plan"), sm.GetInputPort("footstep_plan"))
-    for name in ("phase", "time_in_phase", "support", "previewed_steps"):
-        builder.Connect(sm.GetOutputPort(name), gen.GetInputPort(name))
+    connect_walking_pipeline(builder, source, sm, gen)
     builder.Connect(state, estimator.GetInputPort("plant_state"))
     builder.Connect(estimator.GetOutputPort("com_position"), controller.GetInputPort("com_position"))
     builder.Connect(estimator.GetOutputPort("com_velocity"), controller.GetInputPort("com_velocity"))

@@ -24,6 +24,7 @@ import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder, EventStatus
 from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
 
+from dcm_drake.builders import connect_walking_pipeline
 from dcm_drake.core import prismatic_inverted_pendulum as pip
 from dcm_drake.core.dcm import GRAVITY, dcm_time_constant
 from dcm_drake.core.dcm_trajectory import DcmTrajectory, plan_dcm_trajectory
@@ -192,9 +193,7 @@ def _add_closed_loop(builder: DiagramBuilder, plan: FootstepPlan, height: pip.He
     controller = builder.AddNamedSystem("dcm_controller", DcmController(c.k_xi, c.delta_z_vrp, c.mass, c.g))
     plant = builder.AddNamedSystem("pip", PrismaticInvertedPendulum(
         c.mass, c.delta_z_vrp, height, c.g, pushes, c.min_clearance, c.max_leg_length))
-    builder.Connect(source.GetOutputPort("footstep_plan"), sm.GetInputPort("footstep_plan"))
-    for name in ("phase", "time_in_phase", "support", "previewed_steps"):
-        builder.Connect(sm.GetOutputPort(name), gen.GetInputPort(name))
+    connect_walking_pipeline(builder, source, sm, gen)
     builder.Connect(gen.GetOutputPort("dcm_desired"), controller.GetInputPort("dcm_desired"))
     builder.Connect(gen.GetOutputPort("dcm_velocity_desired"), controller.GetInputPort("dcm_velocity_desired"))
     builder.Connect(plant.GetOutputPort("com_position"), controller.GetInputPort("com_position"))

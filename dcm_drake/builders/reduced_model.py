@@ -14,6 +14,7 @@ import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import Adder, ConstantVectorSource, LogVectorOutput, MatrixGain, VectorLogSink
 
+from dcm_drake.builders import connect_walking_pipeline
 from dcm_drake.core.dcm import GRAVITY, dcm_time_constant
 from dcm_drake.core.dcm_trajectory import check_generator_for_plan, stance_dcm
 from dcm_drake.core.footstep_plan import FootstepPlan
@@ -127,9 +128,7 @@ def build_reduced_walk(plan: FootstepPlan, generator: str = "cds", *, mass: floa
     check_generator_for_plan(gen.generator, plan)
     controller, plant, lag, dcm = _add_feedback_loop(builder, mass=mass, delta_z_vrp=delta_z_vrp, g=g, k_xi=k_xi,
                                                      perturbations=perturbations)
-    builder.Connect(source.GetOutputPort("footstep_plan"), sm.GetInputPort("footstep_plan"))
-    for name in ("phase", "time_in_phase", "support", "previewed_steps"):
-        builder.Connect(sm.GetOutputPort(name), gen.GetInputPort(name))
+    connect_walking_pipeline(builder, source, sm, gen)
     builder.Connect(gen.GetOutputPort("dcm_desired"), controller.GetInputPort("dcm_desired"))
     builder.Connect(gen.GetOutputPort("dcm_velocity_desired"), controller.GetInputPort("dcm_velocity_desired"))
     logs = {}
