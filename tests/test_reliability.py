@@ -42,6 +42,6 @@ def test_same_scenario_gives_bit_identical_logs():
     for name in a:
         ta, da = a[name]
         tb, db = b[name]
-        if name == "qp_status":  # column 1 is the measured wall-clock solve time
-            da, db = np.delete(da, 1, axis=1), np.delete(db, 1, axis=1)
+        if name == "qp_status":  # columns 1 and 3 are measured wall-clock times
+            da, db = np.delete(da, [1, 3], axis=1), np.delete(db, [1, 3], axis=1)
         assert np.array_equal(ta, tb) and np.array_equal(da, db, equal_nan=True), name
