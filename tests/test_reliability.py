@@ -45,3 +45,25 @@ def test_same_scenario_gives_bit_identical_logs():
         if name == "qp_status":  # columns 1 and 3 are measured wall-clock times
             da, db = np.delete(da, [1, 3], axis=1), np.delete(db, [1, 3], axis=1)
         assert np.array_equal(ta, tb) and np.array_equal(da, db, equal_nan=True), name
+
+
+def test_bad_humanoid_inputs_are_refused_before_simulating():
+    from dcm_drake.builders.humanoid_walk import build_humanoid_walk
+    from dcm_drake.core.footstep_plan import Foothold
+    from dcm_drake.core.terrain import Staircase
+    from dcm_drake.errors import InvalidInputError
+
+    plan = straight_walk(2, 0.3, 0.19)
+    with pytest.raises(InvalidInputError, match=r"t_ds.*> 0 s for the humanoid"):
+        build_humanoid_walk(straight_walk(2, 0.3, 0.19, t_ds=0.0), settings=WalkSettings(generator="disc"))
+    floating = plan.with_step(1, Foothold(plan.steps[1].position + [0, 0, 0.05], 0.0, plan.steps[1].side))
+    with pytest.raises(InvalidInputError, match=r"steps\[1\]\.position.*not on the ground"):
+        build_humanoid_walk(floating)
+    with pytest.raises(InvalidInputError, match=r"steps\[0\]\.position.*not on the ground"):
+        build_humanoid_walk(plan, terrain=Staircase(height_differences=(0.12, 0.12)))
+    with pytest.raises(InvalidInputError, match=r"pushes\[0\]\.t_start.*within the run"):
+        run_walk(plan, pushes=[Push(50.0, 0.1, (0, 100, 0))], progress=False)
+    with pytest.raises(InvalidInputError, match="WalkSettings.k_xi"):
+        WalkSettings(k_xi=0.0)
+    with pytest.raises(InvalidInputError, match="WalkSettings.mu"):
+        WalkSettings(mu=3.0)

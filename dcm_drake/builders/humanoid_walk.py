@@ -151,6 +151,22 @@ def initial_standing_configuration(plant, model, plan: FootstepPlan, com_height:
     return standing_configuration_ik(plant, model, *poses, com_height=com_height)
 
 
+def check_plan_for_humanoid(plan: FootstepPlan, terrain: Terrain | None) -> None:
+    """Both feet support the robot between steps (``t_ds > 0``), and every foothold lies on
+    the ground: the floor (z = 0) or ``terrain``'s surface."""
+    if not plan.t_ds > 0.0:
+        raise InvalidInputError("FootstepPlan.t_ds", "must be > 0 s for the humanoid (both feet support the robot "
+                                "between steps)", plan.t_ds)
+    feet = {"initial_left": plan.initial_left, "initial_right": plan.initial_right,
+            **{f"steps[{i}]": f for i, f in enumerate(plan.steps)}}
+    for name, f in feet.items():
+        ground = 0.0 if terrain is None else terrain.height(*f.position[:2])
+        if abs(f.position[2] - ground) > 1e-6:
+            raise InvalidInputError(f"FootstepPlan.{name}.position",
+                                    f"z = {f.position[2]:.4g} m is not on the ground (z = {ground:.4g} m there)",
+                                    f.position.tolist())
+
+
 def build_humanoid_walk(plan: FootstepPlan, robot: RobotConfig | None = None,
                         settings: WalkSettings = WalkSettings(), *, meshcat: Meshcat | None = None,
                         terrain: Terrain | None = None, pushes=()) -> HumanoidWalk:
@@ -159,6 +175,7 @@ def build_humanoid_walk(plan: FootstepPlan, robot: RobotConfig | None = None,
     (:class:`~dcm_drake.systems.pushes.Push`) act on the torso."""
     robot = load_robot_config() if robot is None else robot
     s = settings
+    check_plan_for_humanoid(plan, terrain)
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlant(
         MultibodyPlantConfig(time_step=s.time_step, discrete_contact_approximation="sap",

@@ -104,6 +104,10 @@ def run_walk(plan: FootstepPlan, settings: WalkSettings = WalkSettings(), *, rob
     """
     t_end = plan_duration(plan, settings) + settle if duration is None else float(duration)
     require_positive("duration", t_end)
+    for i, push in enumerate(pushes):
+        if not 0.0 <= push.t_start < t_end:
+            raise InvalidInputError(f"pushes[{i}].t_start", f"must lie within the run [0, {t_end:g}) s",
+                                    push.t_start)
     if record is not None and meshcat is None:
         from pydrake.geometry import Meshcat
         meshcat = Meshcat()
@@ -287,7 +291,8 @@ def plot_foot_forces(result: WalkResult, path: Path, title: str = "") -> None:
     plt.close(fig)
 
 
-def check_plan_for_robot(plan: FootstepPlan) -> None:
-    if plan.t_ds <= 0.0:
-        raise InvalidInputError("FootstepPlan.t_ds", "must be > 0 s for the humanoid (both feet must support "
-                                "the robot between steps)", plan.t_ds)
+def check_plan_for_robot(plan: FootstepPlan, terrain=None) -> None:
+    """The humanoid's plan checks (:func:`~dcm_drake.builders.humanoid_walk.check_plan_for_humanoid`)."""
+    from dcm_drake.builders.humanoid_walk import check_plan_for_humanoid
+
+    check_plan_for_humanoid(plan, terrain)
