@@ -37,6 +37,7 @@ from dcm_drake.core import prismatic_inverted_pendulum as pip
 from dcm_drake.core.dcm import GRAVITY
 from dcm_drake.core.footstep_plan import FootstepPlan
 from dcm_drake.core.preview import DEFAULT_PREVIEW
+from dcm_drake.experiments.progress import advance
 from dcm_drake.errors import InvalidInputError, require_finite, require_positive
 from dcm_drake.systems.perturbations import ForceWindow
 from dcm_drake.systems.prismatic_inverted_pendulum import VelocityPush
@@ -218,8 +219,9 @@ class PipRun:
     fall_reason: str | None = None
 
 
-def simulate_pip(params: PipScenarioParams = PipScenarioParams()) -> PipRun:
-    """Build and simulate one scenario (step adjustment on or off per ``params``)."""
+def simulate_pip(params: PipScenarioParams = PipScenarioParams(), progress: bool | None = False) -> PipRun:
+    """Build and simulate one scenario (step adjustment on or off per ``params``);
+    ``progress``: show simulated time and real-time factor (None: on a terminal)."""
     terrain = params.load_terrain()
     plan = params.plan(terrain)
     walk = build_pip_walk(plan, terrain.height, params.loop_config(), params.adjuster_config(),
@@ -233,11 +235,11 @@ def simulate_pip(params: PipScenarioParams = PipScenarioParams()) -> PipRun:
     t_end = float(np.sum(plan.durations))
     start = time.perf_counter()
     simulator.Initialize()
-    status = simulator.AdvanceTo(t_end)
+    status = advance(simulator, t_end, show=progress)
     fell = status.reason() == status.ReturnReason.kReachedTerminationCondition
     final_dcm_error = _dcm_error(walk, context)
     if not fell and params.t_settle > 0.0:
-        status = simulator.AdvanceTo(t_end + params.t_settle)
+        status = advance(simulator, t_end + params.t_settle, show=progress)
         fell = status.reason() == status.ReturnReason.kReachedTerminationCondition
     wall = time.perf_counter() - start
     t_final = context.get_time()

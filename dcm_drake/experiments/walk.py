@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import json
 import math
-import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -23,6 +22,7 @@ from dcm_drake.builders.humanoid_walk import HumanoidWalk, WalkSettings, build_h
 from dcm_drake.core.footstep_plan import FootstepPlan
 from dcm_drake.core.walking_phases import Phase
 from dcm_drake.errors import InvalidInputError, require_positive
+from dcm_drake.experiments.progress import advance
 from dcm_drake.robot_config import RobotConfig
 
 SUMMARY_KEYS = ("fell", "steps_completed", "dcm_error_rms", "dcm_error_max", "foothold_error_max",
@@ -121,23 +121,10 @@ def run_walk(plan: FootstepPlan, settings: WalkSettings = WalkSettings(), *, rob
         before_simulation(walk, simulator)
     if record is not None:
         meshcat.StartRecording(set_visualizations_while_recording=False)
-    show = sys.stdout.isatty() if progress is None else progress
     simulator.Initialize()
     wall0 = time.perf_counter()
-    chunk = 0.25
-    t = 0.0
-    while t < t_end - 1e-12:
-        t = min(t_end, t + chunk)
-        status = simulator.AdvanceTo(t)
-        if show:
-            wall = time.perf_counter() - wall0
-            print(f"\r  t = {root.get_time():6.2f} / {t_end:.2f} s   real-time factor {root.get_time() / wall:5.2f}",
-                  end="", flush=True)
-        if status.reason() == status.ReturnReason.kReachedTerminationCondition:
-            break
+    advance(simulator, t_end, show=progress)
     wall = time.perf_counter() - wall0
-    if show:
-        print()
     if record is not None:
         meshcat.StopRecording()
         meshcat.PublishRecording()
