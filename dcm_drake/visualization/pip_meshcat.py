@@ -44,14 +44,14 @@ def _lerp_swing(start, target, s, clearance=0.08):
     return p
 
 
-def record_pip_html(run, path: str | Path, *, fps: float = 30.0) -> Path:
-    """Write a self-contained Meshcat HTML recording of ``run`` (a
-    :class:`dcm_drake.experiments.pip.PipRun`) to ``path``."""
+def record_pip_html(run, path: str | Path | None, *, fps: float = 30.0, meshcat=None) -> Path | None:
+    """Record ``run`` (a :class:`dcm_drake.experiments.pip.PipRun`) as a Meshcat animation
+    and write it as a self-contained HTML page to ``path`` (if given). ``meshcat``: draw
+    into this (e.g. a live server the user watches) instead of a new one."""
     from pydrake.geometry import Cylinder, Meshcat, MeshcatCone, Rgba, Sphere
     from pydrake.math import RigidTransform, RotationMatrix
 
-    path = Path(path)
-    meshcat = Meshcat()
+    meshcat = Meshcat() if meshcat is None else meshcat
     meshcat.Delete()
     meshcat.SetProperty("/Grid", "visible", False)
     meshcat.SetProperty("/Axes", "visible", False)
@@ -168,7 +168,9 @@ def record_pip_html(run, path: str | Path, *, fps: float = 30.0) -> Path:
                        p.time <= t < p.time + PUSH_SHOWN_FOR)
     meshcat.StopRecording()
     meshcat.PublishRecording()
-    html = meshcat.StaticHtml()
+    if path is None:
+        return None
+    path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(html)
+    path.write_text(meshcat.StaticHtml())
     return path
