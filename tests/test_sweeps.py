@@ -1,0 +1,277 @@
+"""Monte Carlo sweeps: seeds, sampling, rate tables, every backend (incl. a dask LocalCluster
+when dask is installed), the CLI end to end on 10-run sweeps; slow: the 200-run push
+sweeps (humanoid, PIP with and without step adjustment)."""
+
+import json
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from dcm_drake.cli import main
+from dcm_drake.errors import InvalidInputError
+from dcm_drake.experiments import monte_carlo as mc
+from dcm_drake.experiments import sweeps
+
+
+def _outcomes(results):
+    return [(r["index"], r["seed"], r["params"], {k: v for k, v in r["outcome"].items()}) for r in results]
+
+
+# ---- seeds, sampling, tables ---------------------------------------------------------------
+def test_seeds_are_the_random_generator_draws():
+    from pydrake.common import RandomGenerator
+
+    g = RandomGenerator(7)
+    assert mc.run_seeds(7, 5) == [g() for _ in range(5)]
+    assert mc.run_seeds(7, 3) == mc.run_seeds(7, 5)[:3]
+    with pytest.raises(InvalidInputError, match="seed"):
+        mc.run_monte_carlo(sweeps.ReducedModelErrorSweep(), 1, 2 ** 32)
+
+
+@pytest.mark.parametrize("kw, field", [(dict(backend="mpi"), "backend"), (dict(jobs=0), "jobs"),
+                                       (dict(runs=0), "runs"), (dict(scheduler="tcp://h:1"), "scheduler")])
+def test_runner_options_are_checked(kw, field):
+    args = dict(backend="drake", jobs=1, scheduler=None, runs=1) | kw
+    with pytest.raises(InvalidInputError) as e:
+        mc.check_runner_options(**args)
+    assert e.value.field == field
+
+
+@given(st.floats(0, 50), st.floats(0, 100), st.lists(st.tuples(st.floats(0, 5), st.floats(0.01, 1)), min_size=1,
+                                                     max_size=4), st.integers(0, 2 ** 32 - 1))
+def test_push_samples_lie_in_their_ranges(lo, width, windows, seed):
+    windows = [(t0, t0 + d) for t0, d in windows]
+    p = sweeps.sample_push(np.random.default_rng(seed), (lo, lo + width), windows)
+    assert lo <= p["impulse_Ns"] <= lo + width
+    assert 0.0 <= p["direction_deg"] < 360.0
+    assert any(t0 <= p["time_s"] <= t1 for t0, t1 in windows)
+
+
+def test_sectors_are_centred_on_the_axes():
+    assert [sweeps.sector_of(d, 8) for d in (0, 22.4, 22.6, 90, 180, 270, 337.4, 337.6, 359.9, -10)] == \
+        [0, 0, 1, 2, 4, 6, 7, 0, 0, 0]
+    assert sweeps.sector_names(8)[2] == "left" and sweeps.sector_names(8)[6] == "right"
+
+
+def test_wilson_interval_and_threshold():
+    lo, hi = sweeps.wilson_interval(10, 10)
+    assert hi == 1.0 and 0.69 < lo < 0.73  # 10 of 10: [0.722, 1]
+    assert sweeps.wilson_interval(0, 0) is None
+    t = sweeps.best_threshold([0.5, 0.8, 0.9, 1.1, 1.5], [False, False, False, True, True])
+    assert t == {"threshold": 1.0, "misclassified": 0, "n": 5}
+
+
+def test_growth_rate_closed_form_is_the_papers_without_mass_error():
+    from dcm_drake.core import robustness as closed
+
+    b, k = 0.2856, 4.0
+    kc = closed.kf_crit_stab(k, b)
+    for kf in (0.5 * kc, kc * 1.5, 10.0):
+        assert sweeps.growth_rate_closed_form(k, b, kf, 0.0) == pytest.approx(
+            np.max(np.real(closed.force_lag_eigenvalues(k, b, kf))), abs=1e-9)
+    # Routh-Hurwitz: the boundary does not move with d_m.
+    for d_m in (-0.3, 0.0, 0.3):
+        assert sweeps.growth_rate_closed_form(k, b, 0.999 * kc, d_m) > 0 > sweeps.growth_rate_closed_form(
+            k, b, 1.001 * kc, d_m)
+    assert sweeps.growth_rate_closed_form(k, b, None, 0.2) == pytest.approx(
+        np.max(np.real(closed.mass_error_eigenvalues(k, b, 0.2))))
+
+
+def test_scenario_fields_are_validated():
+    with pytest.raises(InvalidInputError, match="push_steps"):
+        sweeps.HumanoidPushSweep(push_steps=(9,))
+    with pytest.raises(InvalidInputError, match="impulse_range"):
+        sweeps.PipPushSweep(impulse_range=(5.0, 1.0))
+    with pytest.raises(InvalidInputError, match="window"):
+        sweeps.ReducedModelErrorSweep(horizon=4.0, window=3.0)
+    with pytest.raises(InvalidInputError, match="model"):
+        sweeps.sweep_scenarios("pushes", "reduced")
+
+
+def test_controller_mass_estimate_is_applied():
+    from dcm_drake.builders.humanoid_walk import build_humanoid_walk
+
+    scenario = sweeps.HumanoidModelErrorSweep()
+    walk = build_humanoid_walk(scenario.plan(), None, scenario.settings())
+    sweeps.set_controller_mass(walk, 0.8 * walk.mass)
+    assert walk.systems["controller"].mass == pytest.approx(0.8 * walk.mass)
+
+
+# ---- the backends agree; 10-run sweeps end to end ------------------------------------------
+def test_pip_push_sweep_runs_the_same_on_every_backend(tmp_path):
+    """10 PIP pushes (no step adjustment: cheap) on serial, drake (1 and 2 processes) and, when
+    installed, a dask LocalCluster: identical runs."""
+    scenario = sweeps.PipPushSweep(step_adjustment=False, impulse_range=(0.0, 30.0), n_bins=3)
+    serial = mc.run_monte_carlo(scenario, 10, 3, backend="serial")
+    assert [r["seed"] for r in serial] == mc.run_seeds(3, 10)
+    runs = {"drake": mc.run_monte_carlo(scenario, 10, 3, backend="drake"),
+            "drake x2": mc.run_monte_carlo(scenario, 10, 3, backend="drake", jobs=2)}
+    if mc.dask_available():
+        runs["dask"] = mc.run_monte_carlo(scenario, 10, 3, backend="dask", jobs=2)
+    for name, results in runs.items():
+        assert _outcomes(results) == _outcomes(serial), name
+    # without step adjustment the point-foot PIP has no way to recover from a push
+    assert not any(r["outcome"]["success"] for r in serial if r["params"]["impulse_Ns"] > 5.0)
+    assert all(0.0 < r["outcome"]["time_to_failure_after_push"] < 2.0 for r in serial if not r["outcome"]["success"])
+
+
+@pytest.mark.skipif(not mc.dask_available(), reason="dask / distributed not installed (the 'cluster' extra)")
+def test_cli_sweep_on_a_dask_local_cluster(tmp_path, capsys):
+    assert main(["sweep", "pushes", "--model", "pip", "--step-adjustment", "off", "--runs", "4", "--backend",
+                 "dask", "--jobs", "2", "--seed", "5", "--out", str(tmp_path), "--quiet"]) == 0
+    sweep = json.loads((tmp_path / "sweep.json").read_text())
+    assert sweep["backend"] == "dask" and len(sweep["variants"]["pip_without_step_adjustment"]["runs"]) == 4
+
+
+def test_cli_push_sweep_end_to_end(tmp_path, capsys):
+    """``dcm-walk sweep pushes --model pip`` with 10 runs per variant: sweep.json (every run's
+    seed, parameters, outcome; the rate tables) and the PNG; the same seeds for both variants."""
+    assert main(["sweep", "pushes", "--model", "pip", "--runs", "10", "--seed", "11", "--out", str(tmp_path),
+                 "--quiet"]) == 0
+    text = capsys.readouterr().out
+    assert "pip_with_step_adjustment" in text and "pip_without_step_adjustment" in text and "sweep.png" in text
+    sweep = json.loads((tmp_path / "sweep.json").read_text())
+    assert (tmp_path / "sweep.png").stat().st_size > 20_000
+    with_, without = (sweep["variants"][k] for k in ("pip_with_step_adjustment", "pip_without_step_adjustment"))
+    for v in (with_, without):
+        assert len(v["runs"]) == 10
+        for r in v["runs"]:
+            assert {"index", "seed", "params", "outcome", "cpu_s"} <= set(r)
+            assert {"impulse_Ns", "direction_deg", "time_s"} == set(r["params"])
+            assert 0.5 <= r["params"]["time_s"] <= 1.0  # the single support of step 2
+        rates = v["rates"]
+        assert sum(row["n"] for row in rates["by_impulse"]) == 10 == sum(row["n"] for row in rates["by_sector"])
+        assert rates["overall"]["successes"] == sum(r["outcome"]["success"] for r in v["runs"])
+    assert [r["params"] for r in with_["runs"]] == [r["params"] for r in without["runs"]]
+    # step adjustment survives every push the walk without it survives
+    for a, b in zip(with_["runs"], without["runs"]):
+        assert a["outcome"]["success"] or not b["outcome"]["success"]
+    # a run replays from the file
+    run = without["runs"][4]
+    replay = sweeps.scenario_from_sweep(without).run(run["seed"])
+    assert replay["params"] == run["params"] and replay["outcome"] == run["outcome"]
+
+
+def test_cli_model_error_sweep_end_to_end(tmp_path, capsys):
+    """The reduced loop, 10 runs: the measured stability matches (46) in every run and the
+    measured growth rates the closed form."""
+    assert main(["sweep", "model-error", "--model", "reduced", "--runs", "10", "--out", str(tmp_path),
+                 "--quiet"]) == 0
+    sweep = json.loads((tmp_path / "sweep.json").read_text())
+    v = sweep["variants"]["reduced"]
+    assert (tmp_path / "sweep.png").is_file()
+    for r in v["runs"]:
+        o, p = r["outcome"], r["params"]
+        assert -0.3 <= p["d_m"] <= 0.3 and np.linalg.norm(p["com_offset_m"]) <= 0.03 + 1e-12
+        assert 0.5 <= p["k_f_ratio"] <= 2.0
+        assert o["stable_measured"] == o["stable_analytic"]
+        assert o["growth_rate_measured"] == pytest.approx(o["growth_rate_analytic"], abs=0.03)
+        if o["growth_rate_analytic"] < -0.3:  # decayed by e^-6 in 20 s: xi -> xi_d - delta_x (40)
+            assert o["distance_to_equilibrium_end"] < 1e-3
+    b = v["rates"]["boundary"]
+    assert b["measured_vs_analytic_stability_agree"] == 10
+    assert b["empirical_k_f_ratio"]["misclassified"] == 0
+
+
+def test_humanoid_push_runs_the_same_through_monte_carlo_simulation():
+    """The humanoid's own simulators under MonteCarloSimulation: a 55-60 N s push diverges
+    and the run ends early; replayed serially with its seed it gives the same outcome; no
+    push settles."""
+    hard = sweeps.HumanoidPushSweep(impulse_range=(55.0, 60.0))
+    [drake] = mc.run_monte_carlo(hard, 1, 2, backend="drake")
+    serial = mc.run_scenario(hard, drake["seed"])
+    assert drake["params"] == serial["params"] and drake["outcome"] == serial["outcome"]
+    assert not drake["outcome"]["success"] and drake["outcome"]["end"] in ("diverged", "fell")
+    assert drake["simulated_s"] < hard.final_time
+    [calm] = mc.run_monte_carlo(sweeps.HumanoidPushSweep(impulse_range=(0.0, 0.0)), 1, 2, backend="drake")
+    assert calm["outcome"]["success"] and calm["outcome"]["end"] == "settled"
+
+
+# ---- CLI input errors ----------------------------------------------------------------------
+@pytest.mark.parametrize("argv, option", [
+    (["pushes", "--model", "reduced"], "--model"),
+    (["model-error", "--model", "pip"], "--model"),
+    (["pushes", "--step-adjustment", "on"], "--step-adjustment"),
+    (["pushes", "--runs", "0"], "--runs"),
+    (["pushes", "--runs", "100001"], "--runs"),
+    (["pushes", "--jobs", "0"], "--jobs"),
+    (["pushes", "--seed", "-1"], "--seed"),
+    (["pushes", "--seed", str(2 ** 32)], "--seed"),
+    (["pushes", "--scheduler", "tcp://host:8786"], "--scheduler"),
+    (["pushes", "--backend", "dask", "--scheduler", "not an address"], "--scheduler"),
+])
+def test_cli_sweep_bad_input_exits_2_naming_the_option(argv, option, capsys, monkeypatch):
+    monkeypatch.setattr(mc, "dask_available", lambda: True)
+    assert main(["sweep", *argv]) == 2
+    err = capsys.readouterr().err
+    assert option in err and "must" in err or "is only" in err
+
+
+def test_cli_sweep_dask_missing_exits_2(capsys, monkeypatch):
+    monkeypatch.setattr(mc, "dask_available", lambda: False)
+    assert main(["sweep", "pushes", "--backend", "dask"]) == 2
+    assert "--backend" in capsys.readouterr().err
+
+
+def test_cli_sweep_help_documents_every_option(capsys):
+    assert main(["sweep", "--help"]) == 0
+    text = capsys.readouterr().out
+    for option in ("--model", "--step-adjustment", "--runs", "--seed", "--backend", "--jobs", "--scheduler",
+                   "--out", "--quiet", "--debug"):
+        assert option in text
+
+
+# ---- slow: the 200-run push sweeps ---------------------------------------------------------
+def _check_push_sweep(sweep, label, runs):
+    v = sweep["variants"][label]
+    assert len(v["runs"]) == runs
+    rows = v["rates"]["by_impulse"]
+    assert all(row["n"] > 0 for row in rows)
+    return v, [row["rate"] for row in rows]
+
+
+@pytest.mark.slow
+def test_humanoid_push_sweep_200(tmp_path):
+    """200 pushes on the humanoid (about 15 CPU-minutes: two processes, so that it also uses
+    a core the rest of the suite leaves idle)."""
+    sweep = sweeps.run_sweep("pushes", "humanoid", 200, 0, backend="drake", jobs=2)
+    sweeps.write_sweep(sweep, tmp_path)
+    v, rate = _check_push_sweep(sweep, "humanoid", 200)
+    assert rate[0] == 1.0 and rate[1] >= 0.9  # below 10 N s the walk always recovers
+    assert rate[-1] <= 0.2  # 35-40 N s: it rarely does
+    assert np.mean(rate[:4]) > np.mean(rate[4:]) + 0.3
+    assert 0.3 < v["rates"]["overall"]["rate"] < 0.9
+    assert all(r["outcome"]["end"] in ("fell", "diverged", "end") for r in v["runs"] if not r["outcome"]["success"])
+
+
+@pytest.mark.slow
+def test_pip_push_sweeps_200_with_and_without_step_adjustment(tmp_path):
+    """200 pushes on the PIP, the same 200 with and without step adjustment (about 2.5 CPU-minutes)."""
+    sweep = sweeps.run_sweep("pushes", "pip", 200, 0, backend="drake")
+    sweeps.write_sweep(sweep, tmp_path)
+    with_, rate = _check_push_sweep(sweep, "pip_with_step_adjustment", 200)
+    without, rate_without = _check_push_sweep(sweep, "pip_without_step_adjustment", 200)
+    assert np.mean(rate[:4]) >= 0.9  # up to 80 N s (1.3 m/s) step adjustment recovers (nearly) always
+    assert np.mean(rate[-3:]) <= 0.2  # beyond 260 N s the steps would exceed the leg length
+    assert 0.3 < with_["rates"]["overall"]["rate"] < 0.8
+    # without adjustment the point feet cannot recover from any of these pushes
+    assert without["rates"]["overall"]["rate"] <= 0.05
+    for a, b in zip(with_["runs"], without["runs"]):
+        assert a["params"] == b["params"]
+        assert a["outcome"]["success"] or not b["outcome"]["success"]
+
+
+@pytest.mark.slow
+def test_humanoid_mass_estimate_error():
+    """Mass estimate error on the humanoid: over-estimated by 20-30 % it walks, its vertical
+    DCM error near the prediction d_m g b / ((1 + d_m) k_xi); under-estimated by 25-30 %
+    the gravity compensation is 30 cm short and the walk fails."""
+    heavy = mc.run_monte_carlo(sweeps.HumanoidModelErrorSweep(d_m_range=(0.2, 0.3)), 2, 0)
+    for r in heavy:
+        o = r["outcome"]
+        assert o["success"] and o["steps_completed"] == 3
+        assert o["dcm_error_z_end"] == pytest.approx(o["predicted_dcm_error_z"], abs=0.03)
+    [light] = mc.run_monte_carlo(sweeps.HumanoidModelErrorSweep(d_m_range=(-0.3, -0.25)), 1, 0)
+    assert not light["outcome"]["success"] and light["outcome"]["end"] in ("fell", "diverged")
