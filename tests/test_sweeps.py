@@ -91,12 +91,24 @@ def test_scenario_fields_are_validated():
 
 
 def test_controller_mass_estimate_is_applied():
+    """WalkSettings.mass_estimate_error d_m: the built controller's desired external force
+    (36) scales by (1 + d_m); the plant (the true robot) is unchanged."""
     from dcm_drake.builders.humanoid_walk import build_humanoid_walk
 
     scenario = sweeps.HumanoidModelErrorSweep()
-    walk = build_humanoid_walk(scenario.plan(), None, scenario.settings())
-    sweeps.set_controller_mass(walk, 0.8 * walk.mass)
-    assert walk.systems["controller"].mass == pytest.approx(0.8 * walk.mass)
+    forces, masses = [], []
+    for d_m in (0.0, -0.2):
+        walk = build_humanoid_walk(scenario.plan(), None, scenario.settings(mass_estimate_error=d_m))
+        controller = walk.systems["controller"]
+        context = controller.CreateDefaultContext()
+        for name, value in (("com_position", [0.0, 0.0, walk.delta_z_vrp]), ("com_velocity", [0.1, 0.0, 0.0]),
+                            ("dcm_desired", [0.05, 0.02, walk.delta_z_vrp]),
+                            ("dcm_velocity_desired", [0.0, 0.0, 0.0])):
+            controller.GetInputPort(name).FixValue(context, value)
+        forces.append(np.array(controller.GetOutputPort("force_external_desired").Eval(context)))
+        masses.append(walk.plant.CalcTotalMass(walk.plant.CreateDefaultContext()))
+    np.testing.assert_allclose(forces[1], 0.8 * forces[0], rtol=1e-12)
+    assert masses[0] == masses[1]
 
 
 # ---- the backends agree; 10-run sweeps end to end ------------------------------------------

@@ -65,6 +65,7 @@ class WalkSettings:
     log_period: float = 1e-3
     toe_off: bool = False  # the rear foot may rotate about its toe edge in double support (IV-B)
     toe_off_knee_threshold: float = 0.35  # [rad] toe-off also starts when the rear knee is this straight
+    mass_estimate_error: float = 0.0  # d_m: the DCM controller assumes the mass (1 + d_m) m (Sec. III-C, eq. 49)
 
     def __post_init__(self):
         require_positive("WalkSettings.k_xi", self.k_xi)
@@ -74,6 +75,9 @@ class WalkSettings:
             require_positive("WalkSettings.delta_z_vrp", self.delta_z_vrp)
         if self.mu is not None and not 0.0 < self.mu <= 2.0:
             raise InvalidInputError("WalkSettings.mu", "must lie in (0, 2]", self.mu)
+        if not -0.95 <= self.mass_estimate_error <= 10.0:
+            raise InvalidInputError("WalkSettings.mass_estimate_error", "must lie in [-0.95, 10]",
+                                    self.mass_estimate_error)
 
 
 @dataclass
@@ -193,6 +197,7 @@ def build_humanoid_walk(plan: FootstepPlan, robot: RobotConfig | None = None,
     control_model = RobotModel.build(control_plant, robot, control_instance)
 
     q0 = initial_standing_configuration(control_plant, control_model, plan, s.delta_z_vrp)
+    plant.SetDefaultPositions(instance, q0)  # the default context is the initial standing state
     context = control_plant.CreateDefaultContext()
     control_plant.SetPositions(context, q0)
     mass = control_plant.CalcTotalMass(context)
@@ -211,7 +216,8 @@ def build_humanoid_walk(plan: FootstepPlan, robot: RobotConfig | None = None,
     check_generator_for_plan(gen.generator, plan)
     estimator = builder.AddNamedSystem("centroidal_state_estimator",
                                        CentroidalStateEstimator(control_plant, control_instance, b))
-    controller = builder.AddNamedSystem("dcm_controller", DcmController(s.k_xi, dz, mass, s.g))
+    mass_hat = (1.0 + s.mass_estimate_error) * mass  # the controller's estimate of the mass
+    controller = builder.AddNamedSystem("dcm_controller", DcmController(s.k_xi, dz, mass_hat, s.g))
     swing = builder.AddNamedSystem("swing_foot_trajectory", SwingFootTrajectory(
         control_plant, control_model, s.swing_clearance, s.swing_travel, terrain, plan.foot.length,
         s.control_period, event_offset=2e-3 * s.control_period))
@@ -236,7 +242,7 @@ def build_humanoid_walk(plan: FootstepPlan, robot: RobotConfig | None = None,
         toe = builder.AddNamedSystem("toe_off_switch", ToeOffSwitch(
             plan.foot.length, plan.foot.width, knees, s.control_period, s.toe_off_knee_threshold, n_state=nx))
         projection = builder.AddNamedSystem("toe_off_ecmp_projection", ToeOffEcmpProjection(
-            plan.foot.length, plan.foot.width, mass, dz, s.g))
+            plan.foot.length, plan.foot.width, mass_hat, dz, s.g))
         builder.Connect(sm.GetOutputPort("support"), toe.GetInputPort("support"))
         builder.Connect(gen.GetOutputPort("ecmp_desired"), toe.GetInputPort("ecmp_desired"))
         builder.Connect(state, toe.GetInputPort("plant_state"))

@@ -181,11 +181,11 @@ class _HumanoidWalkFields:
         return straight_walk(self.n_steps, self.step_length, self.step_width, t_step=self.t_step, t_ds=self.t_ds,
                              t_initial_transfer=self.t_initial_transfer)
 
-    def settings(self):
+    def settings(self, **changes):
         from dcm_drake.builders.humanoid_walk import WalkSettings
 
         return WalkSettings(generator=self.generator, k_xi=self.k_xi, start_time=self.start_time,
-                            log_period=self.log_period)
+                            log_period=self.log_period, **changes)
 
     def _check_walk(self, cls: str) -> None:
         _count(f"{cls}.n_steps", self.n_steps)
@@ -194,7 +194,7 @@ class _HumanoidWalkFields:
         for name in ("step_width", "t_initial_transfer", "start_time"):
             require_finite(f"{cls}.{name}", getattr(self, name))
 
-    def _build(self, pushes=()):
+    def _build(self, pushes=(), **settings):
         """The walk's diagram and simulator; the standing pose is the plant's default, so the
         default context (which ``MonteCarloSimulation``'s ``SetRandomContext`` restores) is
         the initial state."""
@@ -205,8 +205,7 @@ class _HumanoidWalkFields:
 
         plan = self.plan()
         check_plan_for_robot(plan)
-        walk = build_humanoid_walk(plan, None, self.settings(), pushes=pushes)
-        walk.plant.SetDefaultPositions(walk.model.instance, walk.q0)
+        walk = build_humanoid_walk(plan, None, self.settings(**settings), pushes=pushes)
         return walk, Simulator(walk.diagram)
 
 
@@ -358,27 +357,6 @@ class HumanoidPushSweep(_HumanoidWalkFields):
         return prepared.finish(prepared.simulator.get_context())
 
 
-def set_controller_mass(walk, mass: float) -> None:
-    """The DCM controller's mass estimate (49) of a built humanoid walk. The builder passes
-    the true mass; the controller reads its ``mass`` when it computes (34), (36), which is
-    checked here (the desired external force must scale with it)."""
-    controller = walk.systems["controller"]
-
-    def force():
-        context = controller.CreateDefaultContext()
-        for name, value in (("com_position", [0.0, 0.0, walk.delta_z_vrp]), ("com_velocity", [0.1, 0.0, 0.0]),
-                            ("dcm_desired", [0.05, 0.02, walk.delta_z_vrp]),
-                            ("dcm_velocity_desired", [0.0, 0.0, 0.0])):
-            controller.GetInputPort(name).FixValue(context, value)
-        return np.array(controller.GetOutputPort("force_external_desired").Eval(context))
-
-    before, old = force(), controller.mass
-    controller.mass = float(mass)
-    if not np.allclose(force(), before * (mass / old), rtol=1e-9, atol=1e-9):
-        raise RuntimeError("the DCM controller does not read its mass attribute any more: the humanoid's mass "
-                           "estimate error cannot be applied")
-
-
 @dataclass(frozen=True)
 class HumanoidModelErrorSweep(_HumanoidWalkFields):
     """The humanoid walks ``n_steps`` with the mass estimate ``(1 + d_m) m`` (d_m uniform
@@ -418,8 +396,7 @@ class HumanoidModelErrorSweep(_HumanoidWalkFields):
 
         clock = _clock()
         params = self.sample(seed)
-        walk, simulator = self._build()
-        set_controller_mass(walk, (1.0 + params["d_m"]) * walk.mass)
+        walk, simulator = self._build(mass_estimate_error=params["d_m"])
         monitor = _WalkMonitor(walk, t_watch=0.0, t_stop=self.final_time, divergence=self.divergence)
         simulator.set_monitor(monitor)
         b = dcm_time_constant(walk.delta_z_vrp, walk.settings.g)
