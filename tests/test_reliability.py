@@ -67,3 +67,11 @@ def test_bad_humanoid_inputs_are_refused_before_simulating():
         WalkSettings(k_xi=0.0)
     with pytest.raises(InvalidInputError, match="WalkSettings.mu"):
         WalkSettings(mu=3.0)
+    with pytest.raises(InvalidInputError, match="WalkSettings.force_lag_k_f"):
+        WalkSettings(force_lag_k_f=-1.0)
+    with pytest.raises(InvalidInputError, match="WalkSettings.com_estimate_offset"):
+        WalkSettings(com_estimate_offset=(0.0, float("nan"), 0.0))
+    with pytest.raises(InvalidInputError, match="WalkSettings.com_estimate_offset"):
+        WalkSettings(com_estimate_offset=(0.0, 0.01))
+    with pytest.raises(InvalidInputError, match="WalkSettings.mass_estimate_error"):
+        WalkSettings(mass_estimate_error=-0.99)

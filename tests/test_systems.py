@@ -206,3 +206,27 @@ def test_reduced_walk_tracks_fig9_plan_exactly(gen):
     assert np.abs(dcm - dcm_d).max() < 1e-6
     np.testing.assert_allclose(dcm[-1], 0.5 * (plan.steps[-1].position + plan.steps[-2].position) + [0, 0, 0.8],
                                atol=1e-6)
+
+
+def test_sampled_force_lag_is_the_exact_discretization_of_eq44():
+    """SampledForceLag: a held step command F_c reaches F_c (1 - exp(-k_f t)) at every sample
+    time t = k T (exact discretization of (44)); its output is its state (no feedthrough)."""
+    from pydrake.systems.primitives import ConstantVectorSource
+
+    from dcm_drake.systems.perturbations import SampledForceLag
+
+    k_f, period = 3.0, 1e-3
+    builder = DiagramBuilder()
+    command = builder.AddSystem(ConstantVectorSource([10.0, -20.0, 700.0]))
+    lag = builder.AddSystem(SampledForceLag(k_f, period, initial_force=(0.0, 0.0, 0.0)))
+    builder.Connect(command.get_output_port(), lag.GetInputPort("force_command"))
+    diagram = builder.Build()
+    assert not lag.HasDirectFeedthrough(0, 0)
+    simulator = Simulator(diagram)
+    for steps in (1, 10, 500):
+        simulator.AdvanceTo(steps * period)
+        force = lag.GetOutputPort("force").Eval(lag.GetMyContextFromRoot(simulator.get_context()))
+        np.testing.assert_allclose(force, np.array([10.0, -20.0, 700.0]) * (1.0 - math.exp(-k_f * steps * period)),
+                                   rtol=1e-12)
+    with pytest.raises(InvalidInputError, match="k_f"):
+        SampledForceLag(0.0, period)

@@ -27,7 +27,7 @@ from dcm_drake.core.footstep_plan import FootstepPlan
 from dcm_drake.core.force_mapping import QpWeights, TaskGains
 from dcm_drake.core.preview import DEFAULT_PREVIEW
 from dcm_drake.core.terrain import Terrain
-from dcm_drake.errors import InvalidInputError, require_positive
+from dcm_drake.errors import InvalidInputError, require_finite, require_positive
 from dcm_drake.robot_config import RobotConfig, load_robot_config
 from dcm_drake.builders.terrain import add_terrain
 from dcm_drake.robot_model import RobotModel, add_ground, add_robot, standing_configuration_ik
@@ -37,6 +37,7 @@ from dcm_drake.systems.dcm_controller import DcmController
 from dcm_drake.systems.dcm_trajectory_generator import DcmTrajectoryGenerator
 from dcm_drake.systems.footstep_source import FootstepSource
 from dcm_drake.systems.force_mapping_qp import ForceMappingQP
+from dcm_drake.systems.perturbations import ComMeasurementOffset, SampledForceLag
 from dcm_drake.systems.pushes import PushSource
 from dcm_drake.systems.swing_foot import SwingFootTrajectory
 from dcm_drake.systems.toe_off import ToeOffEcmpProjection, ToeOffSwitch
@@ -65,7 +66,10 @@ class WalkSettings:
     log_period: float = 1e-3
     toe_off: bool = False  # the rear foot may rotate about its toe edge in double support (IV-B)
     toe_off_knee_threshold: float = 0.35  # [rad] toe-off also starts when the rear knee is this straight
-    mass_estimate_error: float = 0.0  # d_m: the DCM controller assumes the mass (1 + d_m) m (Sec. III-C, eq. 49)
+    mass_estimate_error: float = 0.0  # d_m: the DCM controller assumes the mass (1 + d_m) m (Sec. VI, eq. 49)
+    com_estimate_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)  # [m] delta_x of (37): the controller
+    # (DCM law, QP, toe-off projection) sees the CoM this far from where it is; the logs keep the true CoM / DCM
+    force_lag_k_f: float | None = None  # [1/s] k_f of (44): the leg force lags the commanded one; None: no lag
 
     def __post_init__(self):
         require_positive("WalkSettings.k_xi", self.k_xi)
@@ -75,6 +79,12 @@ class WalkSettings:
             require_positive("WalkSettings.delta_z_vrp", self.delta_z_vrp)
         if self.mu is not None and not 0.0 < self.mu <= 2.0:
             raise InvalidInputError("WalkSettings.mu", "must lie in (0, 2]", self.mu)
+        require_finite("WalkSettings.com_estimate_offset", self.com_estimate_offset)
+        if len(self.com_estimate_offset) != 3:
+            raise InvalidInputError("WalkSettings.com_estimate_offset", "must have 3 entries (x, y, z) [m]",
+                                    list(self.com_estimate_offset))
+        if self.force_lag_k_f is not None:
+            require_positive("WalkSettings.force_lag_k_f", self.force_lag_k_f)
         if not -0.95 <= self.mass_estimate_error <= 10.0:
             raise InvalidInputError("WalkSettings.mass_estimate_error", "must lie in [-0.95, 10]",
                                     self.mass_estimate_error)
@@ -229,8 +239,15 @@ def build_humanoid_walk(plan: FootstepPlan, robot: RobotConfig | None = None,
     state = plant.get_state_output_port(instance)
     connect_walking_pipeline(builder, source, sm, gen)
     builder.Connect(state, estimator.GetInputPort("plant_state"))
-    builder.Connect(estimator.GetOutputPort("com_position"), controller.GetInputPort("com_position"))
-    builder.Connect(estimator.GetOutputPort("com_velocity"), controller.GetInputPort("com_velocity"))
+    com_position, com_velocity = estimator.GetOutputPort("com_position"), estimator.GetOutputPort("com_velocity")
+    if any(s.com_estimate_offset):
+        offset = builder.AddNamedSystem("com_measurement_offset", ComMeasurementOffset(s.com_estimate_offset))
+        builder.Connect(com_position, offset.GetInputPort("com_position"))
+        builder.Connect(com_velocity, offset.GetInputPort("com_velocity"))
+        com_position = offset.GetOutputPort("com_position_estimated")
+        com_velocity = offset.GetOutputPort("com_velocity_estimated")
+    builder.Connect(com_position, controller.GetInputPort("com_position"))
+    builder.Connect(com_velocity, controller.GetInputPort("com_velocity"))
     builder.Connect(gen.GetOutputPort("dcm_desired"), controller.GetInputPort("dcm_desired"))
     builder.Connect(gen.GetOutputPort("dcm_velocity_desired"), controller.GetInputPort("dcm_velocity_desired"))
     builder.Connect(sm.GetOutputPort("support"), swing.GetInputPort("support"))
@@ -247,16 +264,22 @@ def build_humanoid_walk(plan: FootstepPlan, robot: RobotConfig | None = None,
         builder.Connect(gen.GetOutputPort("ecmp_desired"), toe.GetInputPort("ecmp_desired"))
         builder.Connect(state, toe.GetInputPort("plant_state"))
         builder.Connect(controller.GetOutputPort("vrp_command"), projection.GetInputPort("vrp_command"))
-        builder.Connect(estimator.GetOutputPort("com_position"), projection.GetInputPort("com_position"))
+        builder.Connect(com_position, projection.GetInputPort("com_position"))
         builder.Connect(sm.GetOutputPort("support"), projection.GetInputPort("support"))
         builder.Connect(toe.GetOutputPort("toe_off"), projection.GetInputPort("toe_off"))
         builder.Connect(toe.GetOutputPort("toe_off"), qp.GetInputPort("toe_off"))
-        builder.Connect(projection.GetOutputPort("force_external_desired"), qp.GetInputPort("force_external_desired"))
+        force = projection.GetOutputPort("force_external_desired")
     else:
-        builder.Connect(controller.GetOutputPort("force_external_desired"),
-                        qp.GetInputPort("force_external_desired"))
+        force = controller.GetOutputPort("force_external_desired")
+    if s.force_lag_k_f is not None:
+        # ticks with the QP; starts at the standing force
+        lag = builder.AddNamedSystem("force_lag", SampledForceLag(s.force_lag_k_f, s.control_period,
+                                                                  (0.0, 0.0, mass_hat * s.g)))
+        builder.Connect(force, lag.GetInputPort("force_command"))
+        force = lag.GetOutputPort("force")
+    builder.Connect(force, qp.GetInputPort("force_external_desired"))
     builder.Connect(gen.GetOutputPort("ecmp_desired"), qp.GetInputPort("ecmp_desired"))
-    builder.Connect(estimator.GetOutputPort("com_position"), qp.GetInputPort("com_position"))
+    builder.Connect(com_position, qp.GetInputPort("com_position"))
     builder.Connect(sm.GetOutputPort("support"), qp.GetInputPort("support"))
     builder.Connect(swing.GetOutputPort("swing_reference"), qp.GetInputPort("swing_reference"))
     builder.Connect(qp.GetOutputPort("actuation"), plant.get_actuation_input_port(instance))
@@ -308,5 +331,9 @@ def build_humanoid_walk(plan: FootstepPlan, robot: RobotConfig | None = None,
                    swing=swing, qp=qp, sensor=sensor, scene_graph=scene_graph)
     if s.toe_off:
         systems.update(toe_off_switch=toe, toe_off_ecmp_projection=projection)
+    if any(s.com_estimate_offset):
+        systems["com_measurement_offset"] = offset
+    if s.force_lag_k_f is not None:
+        systems["force_lag"] = lag
     return HumanoidWalk(diagram, plan, s, plant, model, control_plant, control_model, q0, dz, mass, systems,
                         logger, log_columns, meshcat, terrain)

@@ -5,7 +5,8 @@
   that act during time windows;
 - CoM measurement offset (37), (38): :func:`ComMeasurementOffset_`;
 - mass estimate ``(1 + d_m) m`` (49): :func:`estimated_mass`, the controller's parameter;
-- first-order force lag (44): :func:`ForceLag_`.
+- first-order force lag (44): :func:`ForceLag_` (continuous state) and
+  :class:`SampledForceLag` (its exact discretization, for discrete diagrams).
 """
 
 from __future__ import annotations
@@ -54,6 +55,29 @@ def ForceLag_(T):
 
 
 ForceLag = ForceLag_[None]
+
+
+class SampledForceLag(LeafSystem):
+    """Eq. (44) ``F_dot = -k_f (F - F_c)`` sampled every ``period`` s with the command held
+    in between: ``F[k+1] = a F[k] + (1 - a) F_c[k]``, ``a = exp(-k_f period)`` (exact for a
+    zero-order-held command). Input ``force_command``, output ``force`` (the discrete state,
+    ``initial_force`` at the start: no direct feedthrough)."""
+
+    def __init__(self, k_f: float, period: float, initial_force=(0.0, 0.0, 0.0), offset: float = 0.0):
+        super().__init__()
+        self.k_f = require_positive("SampledForceLag.k_f", k_f)
+        self.period = require_positive("SampledForceLag.period", period)
+        initial = np.asarray(initial_force, dtype=float).reshape(3)
+        require_finite("SampledForceLag.initial_force", initial)
+        self.a = float(np.exp(-self.k_f * self.period))
+        self._command = self.DeclareVectorInputPort("force_command", 3)
+        self._state = self.DeclareDiscreteState(initial)
+        self.DeclarePeriodicDiscreteUpdateEvent(self.period, offset, self._update)
+        self.DeclareStateOutputPort("force", self._state)
+
+    def _update(self, context, state):
+        f = context.get_discrete_state(self._state).get_value()
+        state.get_mutable_vector(self._state).SetFromVector(self.a * f + (1.0 - self.a) * self._command.Eval(context))
 
 
 @TemplateSystem.define("ComMeasurementOffset_", T_list=SCALARS)
