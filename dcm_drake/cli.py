@@ -801,8 +801,7 @@ def _add_sweep_parser(sub) -> None:
             "               adjustment (0-320 N s as a velocity change)\n"
             "  model-error  mass estimate error d_m in [-0.3, 0.3], CoM offset up to 3 cm, force lag k_f\n"
             "               around k_f,crit,stab (46): the reduced model's measured and closed-form\n"
-            "               stability, or the humanoid's walks (d_m only: its builder has no CoM offset\n"
-            "               and no force lag)\n\n"
+            "               stability, or the humanoid's walks (k_f / k_f,crit,stab in [0.5, 20])\n\n"
             "Run i's seed is the i-th draw of pydrake's RandomGenerator(--seed): the same runs on every\n"
             "backend. Exit status 0: the sweep ran (falls are its data); 2: bad input."))
     p.add_argument("sweep", choices=("pushes", "model-error"), metavar="SWEEP", help="pushes or model-error")
@@ -888,7 +887,9 @@ def cmd_sweep(args) -> int:
         if "impulse_Ns" in p:
             what = f"{p['impulse_Ns']:6.2f} N s at {p['direction_deg']:5.1f} deg, t {p['time_s']:.3f} s"
         else:
-            what = f"d_m {p['d_m']:+.3f}" + (f", k_f {p['k_f']:.3f} 1/s" if p.get("k_f") is not None else "")
+            what = (f"d_m {p['d_m']:+.3f}, CoM offset {1e3 * float(np.linalg.norm(p['com_offset_m'])):4.1f} mm"
+                    + (f", k_f {p['k_f']:.3f} 1/s ({p['k_f_ratio']:.2f} k_f,crit,stab)"
+                       if p.get("k_f") is not None else ", no lag"))
         out.note(f"  {label} {done:>{len(str(total))}}/{total}: {what} -> "
                  f"{'success' if o['success'] else 'failure'} ({result['cpu_s']:.1f} s CPU)")
 

@@ -280,10 +280,71 @@ def test_humanoid_mass_estimate_error():
     """Mass estimate error on the humanoid: over-estimated by 20-30 % it walks, its vertical
     DCM error near the prediction d_m g b / ((1 + d_m) k_xi); under-estimated by 25-30 %
     the gravity compensation is 30 cm short and the walk fails."""
-    heavy = mc.run_monte_carlo(sweeps.HumanoidModelErrorSweep(d_m_range=(0.2, 0.3)), 2, 0)
+    mass_only = {"com_offset_max": 0.0, "k_f_ratio_range": None}
+    heavy = mc.run_monte_carlo(sweeps.HumanoidModelErrorSweep(d_m_range=(0.2, 0.3), **mass_only), 2, 0)
     for r in heavy:
         o = r["outcome"]
         assert o["success"] and o["steps_completed"] == 3
         assert o["dcm_error_z_end"] == pytest.approx(o["predicted_dcm_error_z"], abs=0.03)
-    [light] = mc.run_monte_carlo(sweeps.HumanoidModelErrorSweep(d_m_range=(-0.3, -0.25)), 1, 0)
+    [light] = mc.run_monte_carlo(sweeps.HumanoidModelErrorSweep(d_m_range=(-0.3, -0.25), **mass_only), 1, 0)
     assert not light["outcome"]["success"] and light["outcome"]["end"] in ("fell", "diverged")
+
+
+def test_humanoid_model_error_sample_draws_the_three_errors():
+    """The humanoid sweep draws d_m, a CoM offset and k_f / k_f,crit,stab within their ranges,
+    k_f from (46) with the walk's b; k_f_ratio_range None draws no lag."""
+    from dcm_drake.core.robustness import kf_crit_stab
+
+    scenario = sweeps.HumanoidModelErrorSweep()
+    assert scenario.k_f_crit == pytest.approx(kf_crit_stab(scenario.k_xi, scenario.b), rel=1e-15)
+    assert 0.28 < scenario.b < 0.30
+    draws = [scenario.sample(seed) for seed in range(200)]
+    offsets = np.array([np.linalg.norm(p["com_offset_m"]) for p in draws])
+    ratios = np.array([p["k_f_ratio"] for p in draws])
+    assert offsets.max() <= scenario.com_offset_max and offsets.max() > 0.9 * scenario.com_offset_max
+    assert all(scenario.d_m_range[0] <= p["d_m"] <= scenario.d_m_range[1] for p in draws)
+    assert ratios.min() >= 0.5 and ratios.max() <= 20.0 and np.mean(ratios < 1.0) > 0.05
+    for p in draws:
+        assert p["k_f"] == pytest.approx(p["k_f_ratio"] * scenario.k_f_crit, rel=1e-15)
+    no_lag = sweeps.HumanoidModelErrorSweep(k_f_ratio_range=None).sample(3)
+    assert no_lag["k_f"] is None and no_lag["k_f_ratio"] is None
+    with pytest.raises(InvalidInputError, match="com_offset_max"):
+        sweeps.HumanoidModelErrorSweep(com_offset_max=-0.01)
+
+
+@pytest.mark.slow
+def test_humanoid_com_offset_and_force_lag():
+    """A CoM measurement offset delta_x (37) moves the humanoid's true DCM by -delta_x at rest
+    (40); a force lag (44) below k_f,crit,stab (46) makes the walk fail, a fast one (20 k_f,crit)
+    leaves it walking with the same stationary error."""
+    scenario = sweeps.HumanoidModelErrorSweep()
+    delta = [0.02, -0.02, 0.01]
+    offset = scenario.run_params({"d_m": 0.0, "com_offset_m": delta, "k_f": None, "k_f_ratio": None})["outcome"]
+    assert offset["success"] and offset["steps_completed"] == 3
+    np.testing.assert_allclose(offset["predicted_dcm_error_end_vector"], -np.array(delta), atol=1e-15)
+    np.testing.assert_allclose(offset["dcm_error_end_vector"], -np.array(delta), atol=3e-3)
+    k_f_crit = scenario.k_f_crit
+    slow = scenario.run_params({"d_m": 0.0, "com_offset_m": [0.0, 0.0, 0.0], "k_f": 0.8 * k_f_crit,
+                                "k_f_ratio": 0.8})["outcome"]
+    assert not slow["success"] and slow["end"] in ("fell", "diverged")
+    fast = scenario.run_params({"d_m": 0.1, "com_offset_m": delta, "k_f": 20.0 * k_f_crit,
+                                "k_f_ratio": 20.0})["outcome"]
+    assert fast["success"] and fast["steps_completed"] == 3
+    assert fast["stationary_error_difference"] < 5e-3
+
+
+@pytest.mark.slow
+def test_humanoid_standing_force_lag_matches_eq46():
+    """The standing humanoid with a force lag (44): just below k_f,crit,stab (46) its DCM error
+    grows, just above it decays, each at the closed-form growth rate of the reduced loop
+    (within 0.05 1/s; the whole-body plant, the QP and the 1 kHz tick are in the loop)."""
+    scenario = sweeps.HumanoidStandingModelErrorSweep()
+    assert [s.label for s in sweeps.sweep_scenarios("model-error", "humanoid")] == ["humanoid", "humanoid_standing"]
+    k_f_crit = scenario.k_f_crit
+    for ratio, stable in ((0.8, False), (1.3, True)):
+        o = scenario.run_params({"d_m": 0.05, "com_offset_m": [0.02, 0.0, 0.01], "k_f": ratio * k_f_crit,
+                                 "k_f_ratio": ratio})["outcome"]
+        assert o["stable_analytic"] is stable and o["success"] is stable, ratio
+        assert o["growth_rate_resolved"], ratio
+        assert (o["growth_rate_analytic"] > 0) is not stable
+        assert o["growth_rate_measured"] == pytest.approx(o["growth_rate_analytic"], abs=0.05), ratio

@@ -62,6 +62,7 @@ Measured (seed 0; ``tests/test_sweeps.py`` slow tests run the push sweeps):
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 import math
 import time
@@ -209,19 +210,31 @@ class _HumanoidWalkFields:
         return walk, Simulator(walk.diagram)
 
 
+@functools.lru_cache(maxsize=8)
+def _humanoid_walk_b(scenario) -> float:
+    """``b`` of the humanoid walk of ``scenario`` (its plan and settings; one build per process)."""
+    from dcm_drake.builders.humanoid_walk import build_humanoid_walk
+    from dcm_drake.core.dcm import dcm_time_constant
+
+    walk = build_humanoid_walk(scenario.plan(), None, scenario.settings())
+    return dcm_time_constant(walk.delta_z_vrp, walk.settings.g)
+
+
 class _WalkMonitor:
     """The walk's :class:`~dcm_drake.experiments.walk.FallMonitor`, plus: the run ends when
     the DCM error exceeds ``divergence`` ("diverged"), when it is back within ``settle`` at
     least ``min_observe`` after ``t_watch`` ("settled"), and at ``t_stop`` ("end"). The DCM error
-    is ``|xi_hat - xi_d|`` (the estimator's DCM and the generator's reference)."""
+    is ``|xi_hat - xi_d|`` (the estimator's DCM and the generator's reference); divergence is
+    its distance from ``equilibrium`` (the expected stationary error; zero by default)."""
 
     def __init__(self, walk, *, t_watch: float, t_stop: float, divergence: float, settle: float | None = None,
-                 min_observe: float = math.inf):
+                 min_observe: float = math.inf, equilibrium=(0.0, 0.0, 0.0)):
         from dcm_drake.experiments.walk import FallMonitor
 
         self.fall = FallMonitor(walk)
         self.t_watch, self.t_stop, self.divergence = t_watch, t_stop, divergence
         self.settle, self.min_observe = settle, min_observe
+        self.equilibrium = np.asarray(equilibrium, float)  # divergence is measured from xi_d + this
         self._dcm = walk.systems["estimator"].GetOutputPort("dcm")
         self._dcm_d = walk.systems["generator"].GetOutputPort("dcm_desired")
         self._estimator, self._generator = walk.systems["estimator"], walk.systems["generator"]
@@ -246,9 +259,11 @@ class _WalkMonitor:
         self.error = float(np.linalg.norm(self.error_vector))
         if t >= self.t_watch:
             self.error_max = max(self.error_max, self.error)
-        if self.error > self.divergence:
+        distance = float(np.linalg.norm(self.error_vector - self.equilibrium))
+        if distance > self.divergence:
             self.reason = "diverged"
-            return EventStatus.ReachedTermination(None, f"DCM error {self.error:.3f} m > {self.divergence:g} m")
+            return EventStatus.ReachedTermination(None, f"DCM {distance:.3f} m from its equilibrium "
+                                                        f"> {self.divergence:g} m")
         if self.settle is not None and t >= self.t_watch + self.min_observe and self.error <= self.settle:
             self.reason = "settled"
             return EventStatus.ReachedTermination(None, "DCM error settled")
@@ -359,16 +374,26 @@ class HumanoidPushSweep(_HumanoidWalkFields):
 
 @dataclass(frozen=True)
 class HumanoidModelErrorSweep(_HumanoidWalkFields):
-    """The humanoid walks ``n_steps`` with the mass estimate ``(1 + d_m) m`` (d_m uniform
-    over ``d_m_range``) and stands ``settle`` s; success: no fall and a DCM error below
-    ``divergence`` throughout. The predicted stationary vertical DCM error is (43) with the
-    gravity-compensation error ``(m_hat - m) g`` and the estimated mass in the spring:
-    ``d_m g b / ((1 + d_m) k_xi)``."""
+    """The humanoid walks ``n_steps`` and stands ``settle`` s with three model errors of
+    Section VI drawn per run, as the reduced sweep draws them: the controller's mass
+    ``(1 + d_m) m`` (49) with ``d_m`` uniform over ``d_m_range``; a CoM measurement offset
+    ``delta_x`` (37) in a uniform direction, its length uniform in ``[0, com_offset_max]``;
+    the first-order force lag (44) with ``k_f / k_f,crit,stab`` (46) log-uniform over
+    ``k_f_ratio_range`` (``None``: no lag). Success: no fall and a DCM error below
+    ``divergence`` throughout. The predicted stationary error of the true DCM is (40) plus
+    (43) with the gravity-compensation error ``(m_hat - m) g`` and the estimated mass in the
+    spring: ``d_m g b / ((1 + d_m) k_xi) z - delta_x`` (the lag does not move it).
+
+    The walk's DCM reference moves, so the lag's threshold for walking lies above the
+    standing-stability line (46), which the reduced sweep reproduces; this sweep measures it."""
 
     n_steps: int = 3
-    settle: float = 0.4
+    settle: float = 0.8
     d_m_range: tuple[float, float] = (-0.3, 0.3)
+    com_offset_max: float = 0.03
+    k_f_ratio_range: tuple[float, float] | None = (0.5, 20.0)
     n_bins: int = 6
+    n_ratio_bins: int = 6
 
     kind = "model-error"
     model = "humanoid"
@@ -379,7 +404,13 @@ class HumanoidModelErrorSweep(_HumanoidWalkFields):
         self._check_walk(cls)
         require_finite(f"{cls}.settle", self.settle)
         _range(f"{cls}.d_m_range", self.d_m_range, -0.95, 10.0)
+        require_finite(f"{cls}.com_offset_max", self.com_offset_max)
+        if not 0.0 <= self.com_offset_max <= 0.1:
+            raise InvalidInputError(f"{cls}.com_offset_max", "must lie in [0, 0.1] m", self.com_offset_max)
+        if self.k_f_ratio_range is not None:
+            _range(f"{cls}.k_f_ratio_range", self.k_f_ratio_range, 1e-3, 1e3)
         _count(f"{cls}.n_bins", self.n_bins)
+        _count(f"{cls}.n_ratio_bins", self.n_ratio_bins)
 
     @property
     def final_time(self) -> float:
@@ -387,16 +418,46 @@ class HumanoidModelErrorSweep(_HumanoidWalkFields):
 
         return plan_duration(self.plan(), self.settings()) + self.settle
 
+    @property
+    def b(self) -> float:
+        """``sqrt(delta_z_vrp / g)`` of the walk (``delta_z_vrp``: the standing pose's CoM height)."""
+        return _humanoid_walk_b(self)
+
+    @property
+    def k_f_crit(self) -> float:
+        from dcm_drake.core.robustness import kf_crit_stab
+
+        return kf_crit_stab(self.k_xi, self.b)
+
     def sample(self, seed: int) -> dict:
         rng = np.random.default_rng(seed)
-        return {"d_m": float(rng.uniform(*self.d_m_range)), "com_offset_m": [0.0, 0.0, 0.0], "k_f": None}
+        d_m = float(rng.uniform(*self.d_m_range))
+        direction = rng.normal(size=3)
+        direction /= max(np.linalg.norm(direction), 1e-12)
+        offset = float(rng.uniform(0.0, self.com_offset_max)) * direction
+        if self.k_f_ratio_range is None:
+            return {"d_m": d_m, "com_offset_m": offset.tolist(), "k_f": None, "k_f_ratio": None}
+        lo, hi = np.log(self.k_f_ratio_range)
+        ratio = float(np.exp(rng.uniform(lo, hi)))
+        return {"d_m": d_m, "com_offset_m": offset.tolist(), "k_f": ratio * self.k_f_crit, "k_f_ratio": ratio}
+
+    def predicted_dcm_error(self, params: dict, b: float, g: float) -> np.ndarray:
+        """(40) + (43): the stationary error of the true DCM, ``xi - xi_d``."""
+        d_m = params["d_m"]
+        return (np.array([0.0, 0.0, d_m * g * b / ((1.0 + d_m) * self.k_xi)])
+                - np.asarray(params["com_offset_m"], float))
 
     def prepare(self, seed: int) -> PreparedRun:
+        return self.prepare_params(self.sample(seed))
+
+    def prepare_params(self, params: dict) -> PreparedRun:
+        """The run of ``params`` (keys as :meth:`sample` returns them: ``d_m``,
+        ``com_offset_m``, ``k_f`` [1/s] or ``None``, ``k_f_ratio``), e.g. to repeat one point."""
         from dcm_drake.core.dcm import dcm_time_constant
 
         clock = _clock()
-        params = self.sample(seed)
-        walk, simulator = self._build(mass_estimate_error=params["d_m"])
+        walk, simulator = self._build(mass_estimate_error=params["d_m"],
+                                      com_estimate_offset=tuple(params["com_offset_m"]), force_lag_k_f=params["k_f"])
         monitor = _WalkMonitor(walk, t_watch=0.0, t_stop=self.final_time, divergence=self.divergence)
         simulator.set_monitor(monitor)
         b = dcm_time_constant(walk.delta_z_vrp, walk.settings.g)
@@ -404,9 +465,11 @@ class HumanoidModelErrorSweep(_HumanoidWalkFields):
         def finish(context) -> dict:
             outcome = _humanoid_outcome(walk, context, monitor, _since(clock)[0])
             outcome["success"] = not outcome["fell"] and outcome["end"] == "end"
-            d_m = params["d_m"]
-            outcome["predicted_dcm_error_z"] = d_m * walk.settings.g * b / ((1.0 + d_m) * self.k_xi)
+            predicted = self.predicted_dcm_error(params, b, walk.settings.g)
+            outcome["predicted_dcm_error_end_vector"] = predicted
+            outcome["predicted_dcm_error_z"] = float(predicted[2])
             outcome["dcm_error_z_end"] = float(monitor.error_vector[2])
+            outcome["stationary_error_difference"] = float(np.linalg.norm(monitor.error_vector - predicted))
             outcome["b"] = b
             return _finish_result(params, outcome, clock, context.get_time())
 
@@ -416,6 +479,112 @@ class HumanoidModelErrorSweep(_HumanoidWalkFields):
         prepared = self.prepare(seed)
         prepared.simulator.AdvanceTo(self.final_time)
         return prepared.finish(prepared.simulator.get_context())
+
+    def run_params(self, params: dict) -> dict:
+        prepared = self.prepare_params(params)
+        prepared.simulator.AdvanceTo(self.final_time)
+        return prepared.finish(prepared.simulator.get_context())
+
+
+def envelope_growth_rate(t, e, window: float) -> tuple[float, float, float]:
+    """``(E1, E2, rate)``: the largest ``e`` over the ``window`` s before ``T / 2`` and before
+    ``T`` (``T = t[-1]``; a window of ``T / 2`` or more shrinks to ``T / 4``: a run that
+    ended early) and the growth rate ``ln(E2 / E1) / (T / 2)`` of that envelope."""
+    t, e = np.asarray(t, float), np.asarray(e, float)
+    T = float(t[-1])
+    w = window if window < T / 2 else T / 4
+
+    def envelope(t1):
+        return float(e[(t > t1 - w) & (t <= t1 + 1e-12)].max())
+
+    e1, e2 = envelope(T / 2), envelope(T)
+    return e1, e2, math.log(max(e2, 1e-300) / max(e1, 1e-300)) / (T / 2)
+
+
+@dataclass(frozen=True)
+class HumanoidStandingModelErrorSweep(HumanoidModelErrorSweep):
+    """The humanoid stands ``horizon`` s (the walk never starts) with the three model errors
+    of :class:`HumanoidModelErrorSweep`; the CoM offset, now at least ``com_offset_min``
+    long, is also the excitation: at the start the controller sees the DCM ``delta_x``
+    away from where it is. As in the reduced sweep, the measured growth rate is that of the
+    envelope of ``|xi - xi_eq|`` (``xi_eq = xi_d +`` the predicted stationary error (40),
+    (43)) between the ``window`` s before ``horizon / 2`` and before the end (a run that
+    falls or diverges -- its DCM ``divergence`` from ``xi_eq`` -- ends early: unstable); success:
+    no fall and a negative rate or an envelope at the end below ``resolution`` (the
+    humanoid settles within a few tenths of a millimetre of the predicted equilibrium, and
+    a fast-decaying error reaches that floor before ``horizon / 2``; only runs that ran the
+    whole horizon with both envelopes above it have their rate compared with the closed form). This is the test of (46) on the humanoid: the whole-body
+    plant, the QP and the control tick in the loop instead of a point mass."""
+
+    start_time: float = 1.0e6  # never within the horizon: the robot stands
+    horizon: float = 8.0
+    window: float = 2.0
+    com_offset_min: float = 0.01
+    resolution: float = 1e-3  # [m] envelopes below it count as converged; their rate is not compared
+
+    label = "humanoid_standing"
+
+    def __post_init__(self):
+        super().__post_init__()
+        cls = type(self).__name__
+        require_positive(f"{cls}.horizon", self.horizon)
+        require_positive(f"{cls}.window", self.window)
+        if not self.window < self.horizon / 2:
+            raise InvalidInputError(f"{cls}.window", f"must be < horizon / 2 = {self.horizon / 2:g} s", self.window)
+        require_positive(f"{cls}.resolution", self.resolution)
+        if not 0.0 <= self.com_offset_min <= self.com_offset_max:
+            raise InvalidInputError(f"{cls}.com_offset_min", f"must lie in [0, com_offset_max = "
+                                    f"{self.com_offset_max:g}] m", self.com_offset_min)
+
+    @property
+    def final_time(self) -> float:
+        return self.horizon
+
+    def sample(self, seed: int) -> dict:
+        params = super().sample(seed)
+        offset = np.asarray(params["com_offset_m"], float)
+        length = float(np.linalg.norm(offset))
+        # the same draw, its length mapped from [0, max] onto [min, max]
+        scale = (self.com_offset_min + length * (1.0 - self.com_offset_min / self.com_offset_max)) / length \
+            if length > 0.0 and self.com_offset_max > 0.0 else 0.0
+        params["com_offset_m"] = (scale * offset).tolist()
+        return params
+
+    def prepare_params(self, params: dict) -> PreparedRun:
+        from dcm_drake.core.dcm import dcm_time_constant
+        from dcm_drake.core.robustness import kf_crit_stab
+
+        clock = _clock()
+        walk, simulator = self._build(mass_estimate_error=params["d_m"],
+                                      com_estimate_offset=tuple(params["com_offset_m"]), force_lag_k_f=params["k_f"])
+        b = dcm_time_constant(walk.delta_z_vrp, walk.settings.g)
+        predicted = self.predicted_dcm_error(params, b, walk.settings.g)
+        monitor = _WalkMonitor(walk, t_watch=0.0, t_stop=self.final_time, divergence=self.divergence,
+                               equilibrium=predicted)
+        simulator.set_monitor(monitor)
+
+        def finish(context) -> dict:
+            outcome = _humanoid_outcome(walk, context, monitor, _since(clock)[0])
+            t, xi = walk.log(context, "dcm")
+            _, xi_d = walk.log(context, "dcm_desired")
+            e = np.linalg.norm(xi - xi_d - predicted, axis=1)
+            e1, e2, rate = envelope_growth_rate(t, e, self.window)
+            ended_early = outcome["fell"] or outcome["end"] != "end"
+            # below the floor the envelope is the whole-body model's residual, not a mode of (45)
+            resolved = min(e1, e2) > self.resolution and not ended_early
+            stable = not ended_early and (rate < 0.0 or e2 <= self.resolution)
+            analytic = growth_rate_closed_form(self.k_xi, b, params["k_f"], params["d_m"])
+            outcome.update({
+                "success": stable, "stable_measured": stable,
+                "stable_analytic": params["k_f"] is None or params["k_f"] > kf_crit_stab(self.k_xi, b),
+                "growth_rate_measured": rate, "growth_rate_analytic": analytic, "growth_rate_resolved": resolved,
+                "envelope_half": e1, "envelope_end": e2, "distance_to_equilibrium_end": float(e[-1]),
+                "predicted_dcm_error_end_vector": predicted, "predicted_dcm_error_z": float(predicted[2]),
+                "dcm_error_z_end": float(monitor.error_vector[2]),
+                "stationary_error_difference": float(np.linalg.norm(monitor.error_vector - predicted)), "b": b})
+            return _finish_result(params, outcome, clock, context.get_time())
+
+        return PreparedRun(simulator, finish)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -623,12 +792,7 @@ class ReducedModelErrorSweep:
             equilibrium = np.asarray(self.dcm_desired) - np.asarray(params["com_offset_m"])
             e = np.linalg.norm(xi - equilibrium, axis=1)
             T = float(t[-1])
-
-            def envelope(t1):
-                return float(e[(t > t1 - self.window) & (t <= t1 + 1e-12)].max())
-
-            e1, e2 = envelope(T / 2), envelope(T)
-            rate = math.log(max(e2, 1e-300) / max(e1, 1e-300)) / (T / 2)
+            e1, e2, rate = envelope_growth_rate(t, e, self.window)
             analytic = growth_rate_closed_form(self.k_xi, self.b, params["k_f"], params["d_m"])
             outcome = {"success": rate < 0.0, "stable_measured": rate < 0.0,
                        "stable_analytic": params["k_f"] > self.k_f_crit, "growth_rate_measured": rate,
@@ -741,35 +905,46 @@ def model_error_rates(runs: list[dict], scenario) -> dict:
     out = {"overall": _rate_row(ok, {}),
            "by_d_m": [_rate_row(ok[bins == i], {"d_m": [float(edges[i]), float(edges[i + 1])]})
                       for i in range(scenario.n_bins)]}
-    if scenario.model == "reduced":
+    lagged = [r["params"].get("k_f_ratio") is not None for r in runs]
+    if getattr(scenario, "k_f_ratio_range", None) is not None and all(lagged):
         ratio = np.array([r["params"]["k_f_ratio"] for r in runs])
         redges = np.geomspace(*scenario.k_f_ratio_range, scenario.n_ratio_bins + 1)
         rbins = _bin_index(ratio, redges)
-        analytic = np.array([bool(r["outcome"]["stable_analytic"]) for r in runs])
-        measured = np.array([r["outcome"]["growth_rate_measured"] for r in runs])
-        predicted = np.array([r["outcome"]["growth_rate_analytic"] for r in runs])
         out["by_k_f_ratio"] = [_rate_row(ok[rbins == i], {"k_f_ratio": [float(redges[i]), float(redges[i + 1])]})
                                for i in range(scenario.n_ratio_bins)]
         out["by_d_m_and_k_f_ratio"] = [[{"n": int(np.sum((bins == i) & (rbins == j))),
                                          "successes": int(np.sum(ok[(bins == i) & (rbins == j)]))}
                                         for j in range(scenario.n_ratio_bins)] for i in range(scenario.n_bins)]
-        out["boundary"] = {
-            "analytic_k_f_ratio": 1.0, "k_f_crit_stab": scenario.k_f_crit, "k_xi": scenario.k_xi, "b": scenario.b,
-            "empirical_k_f_ratio": best_threshold(ratio, ok),
-            "empirical_k_f_ratio_by_d_m": [best_threshold(ratio[bins == i], ok[bins == i])
-                                           for i in range(scenario.n_bins)],
-            "measured_vs_analytic_stability_agree": int(np.sum(ok == analytic)),
-            "growth_rate_max_abs_difference": float(np.max(np.abs(measured - predicted))) if len(runs) else None}
+        lag = {"analytic_k_f_ratio": 1.0, "k_f_crit_stab": scenario.k_f_crit, "k_xi": scenario.k_xi, "b": scenario.b,
+               "empirical_k_f_ratio": best_threshold(ratio, ok),
+               "empirical_k_f_ratio_by_d_m": [best_threshold(ratio[bins == i], ok[bins == i])
+                                              for i in range(scenario.n_bins)]}
+    else:
+        lag = {"k_f": "none (no force lag)"}
+    if runs and "growth_rate_measured" in runs[0]["outcome"]:  # the reduced loop, the standing humanoid
+        analytic = np.array([bool(r["outcome"]["stable_analytic"]) for r in runs])
+        resolved = np.array([r["outcome"].get("growth_rate_resolved", True) for r in runs], bool)
+        difference = np.abs(np.array([r["outcome"]["growth_rate_measured"] - r["outcome"]["growth_rate_analytic"]
+                                      for r in runs]))[resolved]
+        lag.update({"measured_vs_analytic_stability_agree": int(np.sum(ok == analytic)),
+                    "growth_rate_compared_runs": int(np.sum(resolved)),
+                    "growth_rate_max_abs_difference": float(np.max(difference)) if len(difference) else None,
+                    "growth_rate_median_abs_difference": float(np.median(difference)) if len(difference) else None})
+    if scenario.model == "reduced":
+        out["boundary"] = lag
     else:
         z = np.array([r["outcome"]["dcm_error_z_end"] for r in runs])
         zp = np.array([r["outcome"]["predicted_dcm_error_z"] for r in runs])
+        diff = np.array([r["outcome"].get("stationary_error_difference", np.nan) for r in runs])
         out["boundary"] = {
-            "analytic": "the reduced model without force lag is stable for every d_m > -1 (50); its stationary "
-                        "vertical DCM error is d_m g b / ((1 + d_m) k_xi) (43, gravity compensation error)",
+            "analytic": "the reduced model is stable for every d_m > -1 (50) and for k_f > k_f,crit,stab (46); "
+                        "the stationary error of the true DCM is d_m g b / ((1 + d_m) k_xi) z - delta_x (40, 43)",
+            **lag,
             "empirical_d_m": best_threshold(d_m, ok),
             "stationary_z_error_max_abs_difference_walked": (float(np.max(np.abs(z[ok] - zp[ok])))
                                                              if np.any(ok) else None),
-            "not_available": "CoM estimate offset and force lag: the humanoid builder has neither (k_f = none)"}
+            "stationary_error_max_difference_walked": (float(np.nanmax(diff[ok])) if np.any(ok) else None),
+            "stationary_error_median_difference_walked": (float(np.nanmedian(diff[ok])) if np.any(ok) else None)}
     return out
 
 
@@ -793,8 +968,9 @@ def sweep_scenarios(kind: str, model: str, step_adjustment: str = "both", **fiel
     if kind == "pushes" and model == "pip":
         flags = {"on": [True], "off": [False], "both": [True, False]}[step_adjustment]
         return [PipPushSweep(step_adjustment=f, **fields) for f in flags]
-    cls = {("pushes", "humanoid"): HumanoidPushSweep, ("model-error", "humanoid"): HumanoidModelErrorSweep,
-           ("model-error", "reduced"): ReducedModelErrorSweep}[(kind, model)]
+    if (kind, model) == ("model-error", "humanoid"):
+        return [HumanoidModelErrorSweep(**fields), HumanoidStandingModelErrorSweep(**fields)]
+    cls = {("pushes", "humanoid"): HumanoidPushSweep, ("model-error", "reduced"): ReducedModelErrorSweep}[(kind, model)]
     return [cls(**fields)]
 
 
@@ -889,15 +1065,24 @@ def format_rates(sweep: dict) -> str:
             b = r["boundary"]
             if "empirical_k_f_ratio" in b and b["empirical_k_f_ratio"]:
                 e = b["empirical_k_f_ratio"]
-                lines.append(f"  stability boundary: k_f / k_f,crit,stab = {e['threshold']:.3f} measured "
+                what = "stability boundary" if "measured_vs_analytic_stability_agree" in b else "walks iff"
+                lines.append(f"  {what}: k_f / k_f,crit,stab > {e['threshold']:.3f} measured "
                              f"({e['misclassified']} of {e['n']} runs on the wrong side), 1 analytic (46) "
-                             f"(k_f,crit,stab = {b['k_f_crit_stab']:.4f} 1/s); measured and analytic stability "
-                             f"agree in {b['measured_vs_analytic_stability_agree']} of {o['n']} runs; growth rates "
-                             f"differ by at most {b['growth_rate_max_abs_difference']:.2e} 1/s")
+                             f"(k_f,crit,stab = {b['k_f_crit_stab']:.4f} 1/s)")
+            if "measured_vs_analytic_stability_agree" in b:
+                lines.append(f"  measured and analytic stability agree in {b['measured_vs_analytic_stability_agree']} "
+                             f"of {o['n']} runs" + ("" if b["growth_rate_max_abs_difference"] is None else
+                                                   f"; growth rates ({b['growth_rate_compared_runs']} runs) differ "
+                                                   f"by {b['growth_rate_median_abs_difference']:.2e} 1/s (median), "
+                                                   f"{b['growth_rate_max_abs_difference']:.2e} 1/s (max)"))
             if "empirical_d_m" in b and b["empirical_d_m"]:
                 e = b["empirical_d_m"]
                 lines.append(f"  walks iff d_m > {e['threshold']:.3f} (measured, {e['misclassified']} of {e['n']} "
                              f"runs on the wrong side); the reduced model without lag is stable for all d_m > -1")
+            if b.get("stationary_error_max_difference_walked") is not None:
+                lines.append(f"  successful runs: |xi - xi_d| at the end vs the prediction d_m g b / ((1 + d_m) k_xi) z "
+                             f"- delta_x (40, 43): median {1e3 * b['stationary_error_median_difference_walked']:.1f} "
+                             f"mm, max {1e3 * b['stationary_error_max_difference_walked']:.1f} mm apart")
     return "\n".join(lines)
 
 
@@ -976,71 +1161,90 @@ def plot_push_sweep(sweep: dict, path: Path) -> None:
 
 
 def plot_model_error_sweep(sweep: dict, path: Path) -> None:
-    """Left: the runs in the ``(d_m, k_f / k_f,crit,stab)`` plane (stable / walked: circle,
-    unstable / fell: cross; runs without lag in the top row) with the analytic boundary
-    (46). Right (reduced): measured vs closed-form growth rate; (humanoid): final
-    vertical DCM error vs the prediction (43)."""
+    """First panel: every variant's runs in the ``(d_m, k_f / k_f,crit,stab)`` plane (success:
+    open marker, failure: cross; runs without lag in the top row) with the analytic boundary
+    (46). Then, per variant with growth rates (the reduced loop, the standing humanoid):
+    measured vs closed-form growth rate; per walking variant: the walked runs' DCM error at
+    the end vs the prediction (40) + (43), per axis."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     import matplotlib.ticker
 
-    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(13, 5.2))
-    for label, v in sweep["variants"].items():
-        runs = v["runs"]
+    variants = list(sweep["variants"].items())
+    fig, axes = plt.subplots(1, 1 + len(variants), figsize=(6.5 * (1 + len(variants)), 5.2))
+    ax = axes[0]
+    markers = {"reduced": ("o", "x"), "humanoid": ("o", "x"), "humanoid_standing": ("s", "+")}
+    top = 3.0
+    for label, v in variants:
         scenario = v["scenario"]
+        if scenario.get("k_f_ratio_range"):
+            top = max(top, 1.3 * scenario["k_f_ratio_range"][1])
+    for (label, v), ax2 in zip(variants, axes[1:]):
+        runs = v["runs"]
         d_m = np.array([r["params"]["d_m"] for r in runs])
         ok = np.array([r["outcome"]["success"] for r in runs], bool)
-        ratio = np.array([r["params"].get("k_f_ratio") or np.nan for r in runs], float)
-        top = 3.0
-        if "k_f_ratio_range" in scenario:
-            top = 1.3 * scenario["k_f_ratio_range"][1]
+        ratio = np.array([np.nan if r["params"].get("k_f_ratio") is None else r["params"]["k_f_ratio"]
+                          for r in runs], float)
         y = np.where(np.isnan(ratio), top, ratio)
-        ax.scatter(d_m[ok], y[ok], marker="o", facecolors="none", edgecolors="tab:green",
-                   label=f"{label}: stable / walked")
-        ax.scatter(d_m[~ok], y[~ok], marker="x", color="tab:red", label=f"{label}: unstable / fell")
-        lo, hi = scenario["d_m_range"]
-        ax.axhline(1.0, color="k", lw=1.5, label="analytic: k_f = k_f,crit,stab (46)")
-        ax.axhline(top, color="0.7", lw=0.8, ls=":")
-        ax.set_yscale("log")
-        ax.yaxis.set_major_formatter(matplotlib.ticker.ScalarFormatter())
-        ax.yaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
-        ticks = [0.5, 0.7, 1.0, 1.5, 2.0]
-        ax.set_yticks(ticks + [top])
-        ax.set_yticklabels([f"{t:g}" for t in ticks] + ["no lag"])
+        good, bad = markers.get(label, ("o", "x"))
+        walking = "growth_rate_measured" not in (runs[0]["outcome"] if runs else {})
+        ax.scatter(d_m[ok], y[ok], marker=good, facecolors="none", edgecolors="tab:green",
+                   label=f"{label}: {'walked' if walking else 'stable'}")
+        ax.scatter(d_m[~ok], y[~ok], marker=bad, color="tab:red",
+                   label=f"{label}: {'fell / diverged' if walking else 'unstable'}")
+        lo, hi = v["scenario"]["d_m_range"]
         ax.set_xlim(lo - 0.02, hi + 0.02)
-        if label == "reduced":
+        if not walking:
             a = np.array([r["outcome"]["growth_rate_analytic"] for r in runs])
             m = np.array([r["outcome"]["growth_rate_measured"] for r in runs])
-            ax2.scatter(a, m, c=np.where(ok, "tab:green", "tab:red"), s=14)
-            span = [min(a.min(), m.min()), max(a.max(), m.max())]
-            ax2.plot(span, span, "k-", lw=0.8, label="measured = closed form")
+            resolved = np.array([r["outcome"].get("growth_rate_resolved", True) for r in runs], bool)
+            ax2.scatter(a[resolved], m[resolved], c=np.where(ok[resolved], "tab:green", "tab:red"), s=14,
+                        label="stable (green) / unstable (red)")
+            if np.any(~resolved):
+                ax2.scatter(a[~resolved], m[~resolved], color="0.65", s=10,
+                            label="converged below the resolution (rate not compared)")
+            if len(runs):
+                span = [min(a[resolved].min(initial=0.0), m[resolved].min(initial=0.0)),
+                        max(a[resolved].max(initial=0.0), m[resolved].max(initial=0.0))]
+                ax2.plot(span, span, "k-", lw=0.8, label="measured = closed form")
             ax2.axhline(0, color="0.6", lw=0.6)
             ax2.axvline(0, color="0.6", lw=0.6)
             ax2.set_xlabel("closed-form growth rate max Re(lambda) [1/s]")
-            ax2.set_ylabel("measured growth rate [1/s]")
-            ax2.set_title("reduced loop: growth rate of the DCM error")
+            ax2.set_ylabel("measured growth rate of the DCM error envelope [1/s]")
+            ax2.set_title(f"{label}: growth rate of the DCM error")
         else:
-            z = np.array([r["outcome"]["dcm_error_z_end"] for r in runs])
-            order = np.argsort(d_m)
-            zp = np.array([r["outcome"]["predicted_dcm_error_z"] for r in runs])
-            ax2.plot(d_m[order], zp[order], "k-", lw=1.2, label="predicted d_m g b / ((1 + d_m) k_xi) (43)")
-            ax2.scatter(d_m[ok], z[ok], marker="o", facecolors="none", edgecolors="tab:green",
-                        label="walked: at the end")
-            ax2.scatter(d_m[~ok], z[~ok], marker="x", color="tab:red", label="fell / diverged: at the end")
-            ax2.set_xlabel("mass estimate error d_m")
-            ax2.set_ylabel("vertical DCM error xi_z - xi_d,z [m]")
-            ax2.set_ylim(-0.5, 0.5)
-            ax2.set_title("humanoid: stationary vertical DCM error")
+            measured = np.array([r["outcome"]["dcm_error_end_vector"] for r in runs], float).reshape(-1, 3)
+            predicted = np.array([r["outcome"]["predicted_dcm_error_end_vector"] for r in runs],
+                                 float).reshape(-1, 3)
+            for i, (axis, colour) in enumerate(zip("xyz", ("tab:blue", "tab:orange", "tab:purple"))):
+                ax2.scatter(1e3 * predicted[ok, i], 1e3 * measured[ok, i], s=16, color=colour,
+                            label=f"walked: {axis}")
+            if np.any(ok):
+                span = 1e3 * np.array([min(predicted[ok].min(), measured[ok].min()),
+                                       max(predicted[ok].max(), measured[ok].max())])
+                ax2.plot(span, span, "k-", lw=0.8, label="measured = predicted")
+            ax2.set_xlabel("predicted d_m g b / ((1 + d_m) k_xi) z - delta_x (40, 43) [mm]")
+            ax2.set_ylabel("measured xi - xi_d at the end [mm]")
+            ax2.set_title(f"{label}: stationary DCM error of the walked runs")
+        ax2.grid(True, alpha=0.3)
+        ax2.legend(loc="best", fontsize=8)
+    ax.axhline(1.0, color="k", lw=1.5, label="analytic: k_f = k_f,crit,stab (46)")
+    ax.axhline(top, color="0.7", lw=0.8, ls=":")
+    ax.set_yscale("log")
+    ax.yaxis.set_major_formatter(matplotlib.ticker.ScalarFormatter())
+    ax.yaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+    ticks = [t for t in (0.5, 0.7, 1.0, 1.5, 2.0, 3.0, 5.0, 10.0, 20.0, 50.0) if t < top / 1.2]
+    ax.set_yticks(ticks + [top])
+    ax.set_yticklabels([f"{t:g}" for t in ticks] + ["no lag"])
     ax.set_xlabel("mass estimate error d_m")
     ax.set_ylabel("force lag k_f / k_f,crit,stab")
     ax.grid(True, alpha=0.3, which="both")
     ax.legend(loc="lower right", fontsize=7)
-    ax.set_title("stability in the (d_m, k_f) plane" + (" (CoM offsets up to 3 cm)" if sweep["model"] == "reduced"
-                                                        else " (humanoid: d_m only, no CoM offset, no lag)"))
-    ax2.grid(True, alpha=0.3)
-    ax2.legend(loc="best", fontsize=8)
-    fig.suptitle(f"{sweep['model']} model-error sweep: {sweep['runs_per_variant']} runs, seed {sweep['seed']}")
+    ax.set_title("stability in the (d_m, k_f) plane (CoM offsets up to "
+                 f"{1e3 * variants[0][1]['scenario']['com_offset_max']:g} mm)")
+    fig.suptitle(f"{sweep['model']} model-error sweep: {sweep['runs_per_variant']} runs per variant, "
+                 f"seed {sweep['seed']}")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
