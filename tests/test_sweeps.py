@@ -60,7 +60,9 @@ def test_wilson_interval_and_threshold():
     assert hi == 1.0 and 0.69 < lo < 0.73  # 10 of 10: [0.722, 1]
     assert sweeps.wilson_interval(0, 0) is None
     t = sweeps.best_threshold([0.5, 0.8, 0.9, 1.1, 1.5], [False, False, False, True, True])
-    assert t == {"threshold": 1.0, "misclassified": 0, "n": 5}
+    assert t == {"threshold": 1.0, "misclassified": 0, "n": 5, "one_sided": False}
+    every = sweeps.best_threshold([0.2, 0.4, 0.3], [True, True, True])
+    assert every["one_sided"] and every["misclassified"] == 0
 
 
 def test_growth_rate_closed_form_is_the_papers_without_mass_error():

@@ -33,10 +33,13 @@ CoM estimate offset (37), force lag ``k_f`` (44) around ``k_f,crit,stab`` (46).
   + (1 + d_m) k_f k_xi / b``: (45) with the mass error of (49); by Routh-Hurwitz it is
   stable iff ``k_f > k_f,crit,stab`` whatever ``d_m > -1``, and the CoM offset (39)
   does not change the matrix). Success: measured growth rate < 0.
-- :class:`HumanoidModelErrorSweep`: the humanoid walks with the DCM controller's mass
-  estimate ``(1 + d_m) m``; success: no fall, DCM error below ``divergence``. The
-  humanoid builder has no CoM estimate offset and no force lag (yet), so these runs
-  sample ``d_m`` only (``k_f`` = none: no lag).
+- :class:`HumanoidModelErrorSweep`: the humanoid walks with all three errors drawn as for
+  the reduced loop (``WalkSettings.mass_estimate_error``, ``com_estimate_offset``,
+  ``force_lag_k_f``); success: no fall, the DCM never ``divergence`` farther from its
+  predicted stationary error (40), (43) than at the start.
+- :class:`HumanoidStandingModelErrorSweep`: the same errors with the humanoid standing;
+  the growth rate of the DCM error envelope measured as for the reduced loop, against
+  the same closed form: (46) tested on the whole-body robot.
 
 Measured (seed 0; ``tests/test_sweeps.py`` slow tests run the push sweeps):
 
@@ -53,10 +56,15 @@ Measured (seed 0; ``tests/test_sweeps.py`` slow tests run the push sweeps):
 - reduced loop, 100 runs: the measured stability agrees with (46) in every run (the
   empirical boundary ``k_f / k_f,crit,stab = 1.008``, between the closest samples),
   whatever ``d_m`` and the CoM offset; 1.2 s CPU per run.
-- humanoid, 30 mass errors: walks iff ``d_m > -0.195``; for ``d_m >= -0.09`` the vertical
-  DCM error ends within 1 mm of ``d_m g b / ((1 + d_m) k_xi)``, below that the robot
-  cannot lower its CoM that far (it saturates near -0.1 to -0.2 m, then diverges).
-  8.7 s CPU per run.
+- humanoid, 30 mass errors without offset or lag: walks iff ``d_m > -0.195``; for
+  ``d_m >= -0.09`` the vertical DCM error ends within 1 mm of ``d_m g b / ((1 + d_m) k_xi)``.
+- humanoid, 100 runs with all three errors: standing, measured and analytic stability
+  agree in 98 (every ``k_f < k_f,crit,stab`` unstable; the two others, at 1.18
+  ``k_f,crit,stab`` and ``|d_m| = 0.27``, fall in the transient), resolved growth rates
+  within 0.021 1/s (median of 26) of the closed form, stable runs 0.2 mm (median) from the
+  predicted equilibrium, 12.9 s CPU per run; walking 3 steps needs
+  ``k_f > 4.0 k_f,crit,stab`` (14 of 100 on the other side) and then ``d_m > -0.18``
+  (2 of 38), 5.2 s CPU per run.
 """
 
 from __future__ import annotations
@@ -225,7 +233,8 @@ class _WalkMonitor:
     the DCM error exceeds ``divergence`` ("diverged"), when it is back within ``settle`` at
     least ``min_observe`` after ``t_watch`` ("settled"), and at ``t_stop`` ("end"). The DCM error
     is ``|xi_hat - xi_d|`` (the estimator's DCM and the generator's reference); divergence is
-    its distance from ``equilibrium`` (the expected stationary error; zero by default)."""
+    its distance from ``equilibrium`` (the expected stationary error; zero by default) beyond
+    ``divergence + |equilibrium|`` (the run starts with a zero error, ``|equilibrium|`` away)."""
 
     def __init__(self, walk, *, t_watch: float, t_stop: float, divergence: float, settle: float | None = None,
                  min_observe: float = math.inf, equilibrium=(0.0, 0.0, 0.0)):
@@ -234,7 +243,9 @@ class _WalkMonitor:
         self.fall = FallMonitor(walk)
         self.t_watch, self.t_stop, self.divergence = t_watch, t_stop, divergence
         self.settle, self.min_observe = settle, min_observe
-        self.equilibrium = np.asarray(equilibrium, float)  # divergence is measured from xi_d + this
+        # divergence is measured from xi_d + equilibrium, beyond the distance the run starts at
+        self.equilibrium = np.asarray(equilibrium, float)
+        self.limit = divergence + float(np.linalg.norm(self.equilibrium))
         self._dcm = walk.systems["estimator"].GetOutputPort("dcm")
         self._dcm_d = walk.systems["generator"].GetOutputPort("dcm_desired")
         self._estimator, self._generator = walk.systems["estimator"], walk.systems["generator"]
@@ -260,10 +271,10 @@ class _WalkMonitor:
         if t >= self.t_watch:
             self.error_max = max(self.error_max, self.error)
         distance = float(np.linalg.norm(self.error_vector - self.equilibrium))
-        if distance > self.divergence:
+        if distance > self.limit:
             self.reason = "diverged"
             return EventStatus.ReachedTermination(None, f"DCM {distance:.3f} m from its equilibrium "
-                                                        f"> {self.divergence:g} m")
+                                                        f"> {self.limit:g} m")
         if self.settle is not None and t >= self.t_watch + self.min_observe and self.error <= self.settle:
             self.reason = "settled"
             return EventStatus.ReachedTermination(None, "DCM error settled")
@@ -379,10 +390,11 @@ class HumanoidModelErrorSweep(_HumanoidWalkFields):
     ``(1 + d_m) m`` (49) with ``d_m`` uniform over ``d_m_range``; a CoM measurement offset
     ``delta_x`` (37) in a uniform direction, its length uniform in ``[0, com_offset_max]``;
     the first-order force lag (44) with ``k_f / k_f,crit,stab`` (46) log-uniform over
-    ``k_f_ratio_range`` (``None``: no lag). Success: no fall and a DCM error below
-    ``divergence`` throughout. The predicted stationary error of the true DCM is (40) plus
-    (43) with the gravity-compensation error ``(m_hat - m) g`` and the estimated mass in the
-    spring: ``d_m g b / ((1 + d_m) k_xi) z - delta_x`` (the lag does not move it).
+    ``k_f_ratio_range`` (``None``: no lag). Success: no fall and the DCM never more than
+    ``divergence`` farther from its predicted stationary error than at the start. The
+    predicted stationary error of the true DCM is (40) plus (43) with the
+    gravity-compensation error ``(m_hat - m) g`` and the estimated mass in the spring:
+    ``d_m g b / ((1 + d_m) k_xi) z - delta_x`` (the lag does not move it).
 
     The walk's DCM reference moves, so the lag's threshold for walking lies above the
     standing-stability line (46), which the reduced sweep reproduces; this sweep measures it."""
@@ -450,22 +462,30 @@ class HumanoidModelErrorSweep(_HumanoidWalkFields):
     def prepare(self, seed: int) -> PreparedRun:
         return self.prepare_params(self.sample(seed))
 
+    def _walk_with_errors(self, params: dict):
+        """The walk built with ``params``' model errors, its simulator with a
+        :class:`_WalkMonitor` that measures divergence from the predicted stationary error,
+        ``b`` and that prediction."""
+        from dcm_drake.core.dcm import dcm_time_constant
+
+        walk, simulator = self._build(mass_estimate_error=params["d_m"],
+                                      com_estimate_offset=tuple(params["com_offset_m"]), force_lag_k_f=params["k_f"])
+        b = dcm_time_constant(walk.delta_z_vrp, walk.settings.g)
+        predicted = self.predicted_dcm_error(params, b, walk.settings.g)
+        monitor = _WalkMonitor(walk, t_watch=0.0, t_stop=self.final_time, divergence=self.divergence,
+                               equilibrium=predicted)
+        simulator.set_monitor(monitor)
+        return walk, simulator, monitor, b, predicted
+
     def prepare_params(self, params: dict) -> PreparedRun:
         """The run of ``params`` (keys as :meth:`sample` returns them: ``d_m``,
         ``com_offset_m``, ``k_f`` [1/s] or ``None``, ``k_f_ratio``), e.g. to repeat one point."""
-        from dcm_drake.core.dcm import dcm_time_constant
-
         clock = _clock()
-        walk, simulator = self._build(mass_estimate_error=params["d_m"],
-                                      com_estimate_offset=tuple(params["com_offset_m"]), force_lag_k_f=params["k_f"])
-        monitor = _WalkMonitor(walk, t_watch=0.0, t_stop=self.final_time, divergence=self.divergence)
-        simulator.set_monitor(monitor)
-        b = dcm_time_constant(walk.delta_z_vrp, walk.settings.g)
+        walk, simulator, monitor, b, predicted = self._walk_with_errors(params)
 
         def finish(context) -> dict:
             outcome = _humanoid_outcome(walk, context, monitor, _since(clock)[0])
             outcome["success"] = not outcome["fell"] and outcome["end"] == "end"
-            predicted = self.predicted_dcm_error(params, b, walk.settings.g)
             outcome["predicted_dcm_error_end_vector"] = predicted
             outcome["predicted_dcm_error_z"] = float(predicted[2])
             outcome["dcm_error_z_end"] = float(monitor.error_vector[2])
@@ -509,7 +529,8 @@ class HumanoidStandingModelErrorSweep(HumanoidModelErrorSweep):
     away from where it is. As in the reduced sweep, the measured growth rate is that of the
     envelope of ``|xi - xi_eq|`` (``xi_eq = xi_d +`` the predicted stationary error (40),
     (43)) between the ``window`` s before ``horizon / 2`` and before the end (a run that
-    falls or diverges -- its DCM ``divergence`` from ``xi_eq`` -- ends early: unstable); success:
+    falls or diverges -- its DCM ``divergence`` farther from ``xi_eq`` than at the start -- ends
+    early: unstable); success:
     no fall and a negative rate or an envelope at the end below ``resolution`` (the
     humanoid settles within a few tenths of a millimetre of the predicted equilibrium, and
     a fast-decaying error reaches that floor before ``horizon / 2``; only runs that ran the
@@ -551,17 +572,10 @@ class HumanoidStandingModelErrorSweep(HumanoidModelErrorSweep):
         return params
 
     def prepare_params(self, params: dict) -> PreparedRun:
-        from dcm_drake.core.dcm import dcm_time_constant
         from dcm_drake.core.robustness import kf_crit_stab
 
         clock = _clock()
-        walk, simulator = self._build(mass_estimate_error=params["d_m"],
-                                      com_estimate_offset=tuple(params["com_offset_m"]), force_lag_k_f=params["k_f"])
-        b = dcm_time_constant(walk.delta_z_vrp, walk.settings.g)
-        predicted = self.predicted_dcm_error(params, b, walk.settings.g)
-        monitor = _WalkMonitor(walk, t_watch=0.0, t_stop=self.final_time, divergence=self.divergence,
-                               equilibrium=predicted)
-        simulator.set_monitor(monitor)
+        walk, simulator, monitor, b, predicted = self._walk_with_errors(params)
 
         def finish(context) -> dict:
             outcome = _humanoid_outcome(walk, context, monitor, _since(clock)[0])
@@ -892,7 +906,8 @@ def best_threshold(values, successes, success_above: bool = True) -> dict | None
             best = (errors, i)
     errors, i = best
     t = v[0] if i == 0 else v[-1] if i == len(v) else 0.5 * (v[i - 1] + v[i])
-    return {"threshold": float(t), "misclassified": errors, "n": int(len(v))}
+    # one_sided: the best split leaves every run on one side (e.g. all succeeded)
+    return {"threshold": float(t), "misclassified": errors, "n": int(len(v)), "one_sided": i in (0, len(v))}
 
 
 def model_error_rates(runs: list[dict], scenario) -> dict:
@@ -919,6 +934,10 @@ def model_error_rates(runs: list[dict], scenario) -> dict:
                "empirical_k_f_ratio": best_threshold(ratio, ok),
                "empirical_k_f_ratio_by_d_m": [best_threshold(ratio[bins == i], ok[bins == i])
                                               for i in range(scenario.n_bins)]}
+        if lag["empirical_k_f_ratio"] is not None:
+            # the d_m boundary where the lag is not what fails the run
+            fast = ratio > lag["empirical_k_f_ratio"]["threshold"]
+            lag["empirical_d_m_above_k_f_ratio_threshold"] = best_threshold(d_m[fast], ok[fast])
     else:
         lag = {"k_f": "none (no force lag)"}
     if runs and "growth_rate_measured" in runs[0]["outcome"]:  # the reduced loop, the standing humanoid
@@ -1075,10 +1094,16 @@ def format_rates(sweep: dict) -> str:
                                                    f"; growth rates ({b['growth_rate_compared_runs']} runs) differ "
                                                    f"by {b['growth_rate_median_abs_difference']:.2e} 1/s (median), "
                                                    f"{b['growth_rate_max_abs_difference']:.2e} 1/s (max)"))
-            if "empirical_d_m" in b and b["empirical_d_m"]:
-                e = b["empirical_d_m"]
-                lines.append(f"  walks iff d_m > {e['threshold']:.3f} (measured, {e['misclassified']} of {e['n']} "
-                             f"runs on the wrong side); the reduced model without lag is stable for all d_m > -1")
+            verb = "stable" if "measured_vs_analytic_stability_agree" in b else "walks"
+            e = b.get("empirical_d_m_above_k_f_ratio_threshold") or b.get("empirical_d_m")
+            if e:
+                among = (f"among the {e['n']} runs with k_f / k_f,crit,stab above that, "
+                         if "empirical_d_m_above_k_f_ratio_threshold" in b else "")
+                split = (f"{e['n'] - e['misclassified']} of {e['n']} {'' if verb == 'walks' else 'are '}{verb} "
+                         f"over the whole d_m range" if e.get("one_sided") else
+                         f"{verb} iff d_m > {e['threshold']:.3f} (measured, {e['misclassified']} of {e['n']} runs "
+                         "on the wrong side)")
+                lines.append(f"  {among}{split}; the reduced model is stable for all d_m > -1 (50)")
             if b.get("stationary_error_max_difference_walked") is not None:
                 lines.append(f"  successful runs: |xi - xi_d| at the end vs the prediction d_m g b / ((1 + d_m) k_xi) z "
                              f"- delta_x (40, 43): median {1e3 * b['stationary_error_median_difference_walked']:.1f} "
@@ -1161,40 +1186,46 @@ def plot_push_sweep(sweep: dict, path: Path) -> None:
 
 
 def plot_model_error_sweep(sweep: dict, path: Path) -> None:
-    """First panel: every variant's runs in the ``(d_m, k_f / k_f,crit,stab)`` plane (success:
-    open marker, failure: cross; runs without lag in the top row) with the analytic boundary
-    (46). Then, per variant with growth rates (the reduced loop, the standing humanoid):
-    measured vs closed-form growth rate; per walking variant: the walked runs' DCM error at
-    the end vs the prediction (40) + (43), per axis."""
+    """One row per variant. Left: its runs in the ``(d_m, k_f / k_f,crit,stab)`` plane
+    (success: circle, failure: cross; runs without lag in the top row) with the analytic
+    boundary (46). Right, for the reduced loop and the standing humanoid: measured vs
+    closed-form growth rate; for the walking humanoid: the walked runs' DCM error at the
+    end vs the prediction (40) + (43), per axis."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     import matplotlib.ticker
 
     variants = list(sweep["variants"].items())
-    fig, axes = plt.subplots(1, 1 + len(variants), figsize=(6.5 * (1 + len(variants)), 5.2))
-    ax = axes[0]
-    markers = {"reduced": ("o", "x"), "humanoid": ("o", "x"), "humanoid_standing": ("s", "+")}
-    top = 3.0
-    for label, v in variants:
-        scenario = v["scenario"]
-        if scenario.get("k_f_ratio_range"):
-            top = max(top, 1.3 * scenario["k_f_ratio_range"][1])
-    for (label, v), ax2 in zip(variants, axes[1:]):
-        runs = v["runs"]
+    fig, axes = plt.subplots(len(variants), 2, figsize=(13, 5.0 * len(variants)), squeeze=False)
+    for (label, v), (ax, ax2) in zip(variants, axes):
+        runs, scenario = v["runs"], v["scenario"]
         d_m = np.array([r["params"]["d_m"] for r in runs])
         ok = np.array([r["outcome"]["success"] for r in runs], bool)
         ratio = np.array([np.nan if r["params"].get("k_f_ratio") is None else r["params"]["k_f_ratio"]
                           for r in runs], float)
+        top = 1.3 * scenario["k_f_ratio_range"][1] if scenario.get("k_f_ratio_range") else 3.0
         y = np.where(np.isnan(ratio), top, ratio)
-        good, bad = markers.get(label, ("o", "x"))
         walking = "growth_rate_measured" not in (runs[0]["outcome"] if runs else {})
-        ax.scatter(d_m[ok], y[ok], marker=good, facecolors="none", edgecolors="tab:green",
-                   label=f"{label}: {'walked' if walking else 'stable'}")
-        ax.scatter(d_m[~ok], y[~ok], marker=bad, color="tab:red",
-                   label=f"{label}: {'fell / diverged' if walking else 'unstable'}")
-        lo, hi = v["scenario"]["d_m_range"]
+        ax.scatter(d_m[ok], y[ok], marker="o", facecolors="none", edgecolors="tab:green",
+                   label="walked" if walking else "stable (measured)")
+        ax.scatter(d_m[~ok], y[~ok], marker="x", color="tab:red",
+                   label="fell / diverged" if walking else "unstable (measured)")
+        ax.axhline(1.0, color="k", lw=1.5, label="analytic: k_f = k_f,crit,stab (46)")
+        ax.axhline(top, color="0.7", lw=0.8, ls=":")
+        ax.set_yscale("log")
+        ax.yaxis.set_major_formatter(matplotlib.ticker.ScalarFormatter())
+        ax.yaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+        ticks = [t for t in (0.5, 0.7, 1.0, 1.5, 2.0, 3.0, 5.0, 10.0, 20.0, 50.0) if t < top / 1.2]
+        ax.set_yticks(ticks + [top])
+        ax.set_yticklabels([f"{t:g}" for t in ticks] + ["no lag"])
+        lo, hi = scenario["d_m_range"]
         ax.set_xlim(lo - 0.02, hi + 0.02)
+        ax.set_xlabel("mass estimate error d_m")
+        ax.set_ylabel("force lag k_f / k_f,crit,stab")
+        ax.grid(True, alpha=0.3, which="both")
+        ax.legend(loc="lower right", fontsize=7)
+        ax.set_title(f"{label}: the (d_m, k_f) plane (CoM offsets up to {1e3 * scenario['com_offset_max']:g} mm)")
         if not walking:
             a = np.array([r["outcome"]["growth_rate_analytic"] for r in runs])
             m = np.array([r["outcome"]["growth_rate_measured"] for r in runs])
@@ -1203,10 +1234,9 @@ def plot_model_error_sweep(sweep: dict, path: Path) -> None:
                         label="stable (green) / unstable (red)")
             if np.any(~resolved):
                 ax2.scatter(a[~resolved], m[~resolved], color="0.65", s=10,
-                            label="converged below the resolution (rate not compared)")
-            if len(runs):
-                span = [min(a[resolved].min(initial=0.0), m[resolved].min(initial=0.0)),
-                        max(a[resolved].max(initial=0.0), m[resolved].max(initial=0.0))]
+                            label="ended early, or converged below the resolution (not compared)")
+            if np.any(resolved):
+                span = [min(a[resolved].min(), m[resolved].min()), max(a[resolved].max(), m[resolved].max())]
                 ax2.plot(span, span, "k-", lw=0.8, label="measured = closed form")
             ax2.axhline(0, color="0.6", lw=0.6)
             ax2.axvline(0, color="0.6", lw=0.6)
@@ -1229,20 +1259,6 @@ def plot_model_error_sweep(sweep: dict, path: Path) -> None:
             ax2.set_title(f"{label}: stationary DCM error of the walked runs")
         ax2.grid(True, alpha=0.3)
         ax2.legend(loc="best", fontsize=8)
-    ax.axhline(1.0, color="k", lw=1.5, label="analytic: k_f = k_f,crit,stab (46)")
-    ax.axhline(top, color="0.7", lw=0.8, ls=":")
-    ax.set_yscale("log")
-    ax.yaxis.set_major_formatter(matplotlib.ticker.ScalarFormatter())
-    ax.yaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
-    ticks = [t for t in (0.5, 0.7, 1.0, 1.5, 2.0, 3.0, 5.0, 10.0, 20.0, 50.0) if t < top / 1.2]
-    ax.set_yticks(ticks + [top])
-    ax.set_yticklabels([f"{t:g}" for t in ticks] + ["no lag"])
-    ax.set_xlabel("mass estimate error d_m")
-    ax.set_ylabel("force lag k_f / k_f,crit,stab")
-    ax.grid(True, alpha=0.3, which="both")
-    ax.legend(loc="lower right", fontsize=7)
-    ax.set_title("stability in the (d_m, k_f) plane (CoM offsets up to "
-                 f"{1e3 * variants[0][1]['scenario']['com_offset_max']:g} mm)")
     fig.suptitle(f"{sweep['model']} model-error sweep: {sweep['runs_per_variant']} runs per variant, "
                  f"seed {sweep['seed']}")
     fig.tight_layout()

@@ -177,7 +177,7 @@ def summarize(walk: HumanoidWalk, logs, *, wall_time: float, fall_time: float | 
     # Final pelvis vs where it should stand over the last two feet (its initial offset
     # from the feet midpoint, turned with the feet).
     final_error = math.nan
-    if fall_time is None and len(t):
+    if fall_time is None and len(t) > 1:  # (a run ended at its first tick logged no state yet)
         q_end = x[-1, :nq]
         ctx = walk.control_plant.CreateDefaultContext()
         walk.control_plant.SetPositions(ctx, walk.q0)
