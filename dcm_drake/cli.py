@@ -884,6 +884,9 @@ def cmd_sweep(args) -> int:
 
     def progress(label, done, total, result):
         p, o = result["params"], result["outcome"]
+        if o.get("end") == "error":
+            out.note(f"  {label} {done:>{len(str(total))}}/{total}: seed {result['seed']} raised: {o['error'][:300]}")
+            return
         if "impulse_Ns" in p:
             what = f"{p['impulse_Ns']:6.2f} N s at {p['direction_deg']:5.1f} deg, t {p['time_s']:.3f} s"
         else:

@@ -2,6 +2,7 @@
 when dask is installed), the CLI end to end on 10-run sweeps; slow: the 200-run push
 sweeps (humanoid, PIP with and without step adjustment)."""
 
+import dataclasses
 import json
 
 import numpy as np
@@ -350,3 +351,54 @@ def test_humanoid_standing_force_lag_matches_eq46():
         assert o["growth_rate_resolved"], ratio
         assert (o["growth_rate_analytic"] > 0) is not stable
         assert o["growth_rate_measured"] == pytest.approx(o["growth_rate_analytic"], abs=0.05), ratio
+
+
+@dataclasses.dataclass(frozen=True)
+class _RaisingReducedSweep(sweeps.ReducedModelErrorSweep):
+    """The reduced sweep with runs that raise: while built, while simulated, while evaluated."""
+
+    raise_in_prepare: int = -1
+    raise_in_simulation: int = -1
+    raise_in_finish: int = -1
+
+    def prepare(self, seed):
+        if seed == self.raise_in_prepare:
+            raise RuntimeError("cannot build this run")
+        prepared = super().prepare(seed)
+        if seed == self.raise_in_simulation:
+            def monitor(context):
+                if context.get_time() > 0.3:
+                    raise RuntimeError("blew up at 0.3 s")
+                from pydrake.systems.framework import EventStatus
+                return EventStatus.DidNothing()
+            prepared.simulator.set_monitor(monitor)
+        if seed == self.raise_in_finish:
+            return mc.PreparedRun(prepared.simulator, lambda context: 1 / 0)
+        return prepared
+
+    def run(self, seed):
+        prepared = self.prepare(seed)
+        prepared.simulator.AdvanceTo(self.final_time)
+        return prepared.finish(prepared.simulator.get_context())
+
+
+def test_a_run_that_raises_does_not_end_the_sweep():
+    """On every backend a run that raises while it is built, simulated or evaluated is
+    recorded as an error (its parameters kept), the other runs are those of the sweep without
+    it, and the rate tables leave it out and list it."""
+    seeds = mc.run_seeds(3, 6)
+    plain = sweeps.ReducedModelErrorSweep(horizon=2.0, window=0.5)
+    raising = _RaisingReducedSweep(horizon=2.0, window=0.5, raise_in_prepare=seeds[1],
+                                   raise_in_simulation=seeds[3], raise_in_finish=seeds[4])
+    reference = mc.run_monte_carlo(plain, 6, 3, backend="serial")
+    for backend in ("drake", "serial"):
+        runs = mc.run_monte_carlo(raising, 6, 3, backend=backend)
+        assert [r["seed"] for r in runs] == seeds, backend
+        errors = [r["index"] for r in runs if mc.is_error(r)]
+        assert errors == [1, 3, 4], backend
+        assert "blew up at 0.3 s" in runs[3]["outcome"]["error"] and "ZeroDivisionError" in runs[4]["outcome"]["error"]
+        assert runs[1]["params"] == plain.sample(seeds[1])
+        for i in (0, 2, 5):
+            assert runs[i]["outcome"] == reference[i]["outcome"], (backend, i)
+        table = sweeps.rates(runs, raising)
+        assert table["overall"]["n"] == 3 and [e["index"] for e in table["errors"]] == [1, 3, 4]

@@ -29,6 +29,10 @@ Backends (:func:`run_monte_carlo`):
   the scheduler at ``scheduler`` (``tcp://host:port``), or on a ``LocalCluster`` of
   ``jobs`` single-threaded worker processes on this machine (loopback only). The
   workers need this package installed.
+
+On every backend a run that raises (anything but bad input, which is refused before the
+sweep starts) becomes an :func:`error_result` with its seed and message; the sweep goes on
+and the rate tables list it instead of counting it.
 """
 
 from __future__ import annotations
@@ -58,8 +62,32 @@ class PreparedRun:
 
 
 def run_scenario(scenario, seed: int) -> dict:
-    """The sweep function: one run of ``scenario`` with ``seed`` (pure)."""
-    return scenario.run(int(seed))
+    """The sweep function: one run of ``scenario`` with ``seed`` (pure). A run that raises
+    (other than for bad input) is returned as :func:`error_result`, so that one run does not
+    end a sweep."""
+    try:
+        return scenario.run(int(seed))
+    except InvalidInputError:
+        raise
+    except Exception as error:  # noqa: BLE001 -- reported in the result, counted by the rates
+        return error_result(scenario, seed, error)
+
+
+def error_result(scenario, seed: int, error: BaseException) -> dict:
+    """The result of a run that raised ``error``: ``outcome = {"success": False, "end":
+    "error", "error": message}``, its parameters (the scenario's ``sample(seed)``) kept.
+    The rate tables leave such runs out and list them."""
+    try:
+        params = scenario.sample(int(seed)) if hasattr(scenario, "sample") else {}
+    except Exception:  # noqa: BLE001
+        params = {}
+    return {"params": params, "outcome": {"success": False, "end": "error",
+                                          "error": f"{type(error).__name__}: {error}"},
+            "cpu_s": 0.0, "wall_s": 0.0, "simulated_s": 0.0}
+
+
+def is_error(result: dict) -> bool:
+    return result["outcome"].get("end") == "error"
 
 
 def run_seeds(seed: int, n: int) -> list[int]:
@@ -136,49 +164,67 @@ def drake_chunk(scenario, seed: int, start: int, count: int, expected: list[int]
     ``MonteCarloSimulation`` call. Each sample consumes exactly one draw of the generator
     (its seed, in ``make_simulator``; our diagrams have no random elements, so
     ``SetRandomContext`` draws none); ``expected`` (the seeds) checks that.
-    ``on_result(result)`` is called after each run."""
+    ``on_result(result)`` is called after each run. A run that raises (while it is built,
+    simulated or evaluated) ends that call: it is recorded as :func:`error_result` and a new
+    call, its generator advanced past the run, takes the rest."""
     from pydrake.common import RandomGenerator
     from pydrake.systems.analysis import MonteCarloSimulation
 
-    generator = RandomGenerator(_generator_seed(seed))
-    for _ in range(start):
-        generator()
     native = hasattr(scenario, "prepare")
-    pending: list = []  # the run being simulated: MonteCarloSimulation is serial here
     results: list[dict] = []
-
-    def make_simulator(gen):
-        index = start + len(results)
-        run_seed = int(gen())
-        if expected is not None and run_seed != expected[len(results)]:
-            raise RuntimeError(f"run {index}: seed {run_seed} drawn, {expected[len(results)]} expected (a sample "
-                               "consumed more than one draw of the generator)")
-        if native:
-            prepared = scenario.prepare(run_seed)
-            pending.append((index, run_seed, prepared))
-            return prepared.simulator
-        result = run_scenario(scenario, run_seed)
-        pending.append((index, run_seed, result))
-        return _null_simulator(1.0 if result["outcome"]["success"] else 0.0)
-
-    def output(system, context):
-        index, run_seed, item = pending.pop()
-        if native:
-            if system is not item.simulator.get_system():
-                raise RuntimeError("MonteCarloSimulation passed another system than the run's")
-            result = item.finish(context)
-        else:
-            result = item
-        results.append(_tag(result, index, run_seed))
-        if on_result:
-            on_result(results[-1])
-        return 1.0 if result["outcome"]["success"] else 0.0
-
     final_time = scenario.final_time if native else 0.0
-    samples = MonteCarloSimulation(make_simulator=make_simulator, output=output, final_time=final_time,
-                                   num_samples=count, generator=generator)
-    for sample, result in zip(samples, results):
-        assert sample.output == (1.0 if result["outcome"]["success"] else 0.0)
+    while len(results) < count:
+        first = start + len(results)
+        generator = RandomGenerator(_generator_seed(seed))
+        for _ in range(first):
+            generator()
+        pending: list = []  # the run being simulated: MonteCarloSimulation is serial here
+        done_before = len(results)
+
+        def make_simulator(gen):
+            index = start + len(results)
+            run_seed = int(gen())
+            if expected is not None and run_seed != expected[len(results)]:
+                raise AssertionError(f"run {index}: seed {run_seed} drawn, {expected[len(results)]} expected (a "
+                                     "sample consumed more than one draw of the generator)")
+            pending.append((index, run_seed, None))
+            if native:
+                prepared = scenario.prepare(run_seed)
+                pending[-1] = (index, run_seed, prepared)
+                return prepared.simulator
+            result = run_scenario(scenario, run_seed)
+            pending[-1] = (index, run_seed, result)
+            return _null_simulator(1.0 if result["outcome"]["success"] else 0.0)
+
+        def output(system, context):
+            index, run_seed, item = pending[-1]
+            if native:
+                if system is not item.simulator.get_system():
+                    raise AssertionError("MonteCarloSimulation passed another system than the run's")
+                result = item.finish(context)
+            else:
+                result = item
+            pending.pop()
+            results.append(_tag(result, index, run_seed))
+            if on_result:
+                on_result(results[-1])
+            return 1.0 if result["outcome"]["success"] else 0.0
+
+        try:
+            samples = MonteCarloSimulation(make_simulator=make_simulator, output=output, final_time=final_time,
+                                           num_samples=count - len(results), generator=generator)
+        except (InvalidInputError, AssertionError):
+            raise
+        except Exception as error:  # noqa: BLE001 -- one run failed; record it, go on after it
+            if not pending:
+                raise
+            index, run_seed, _ = pending[-1]
+            results.append(_tag(error_result(scenario, run_seed, error), index, run_seed))
+            if on_result:
+                on_result(results[-1])
+            continue
+        for sample, result in zip(samples, results[done_before:]):
+            assert sample.output == (1.0 if result["outcome"]["success"] else 0.0)
     return results
 
 

@@ -80,7 +80,7 @@ from pathlib import Path
 import numpy as np
 
 from dcm_drake.errors import InvalidInputError, require_finite, require_positive
-from dcm_drake.experiments.monte_carlo import PreparedRun, run_monte_carlo
+from dcm_drake.experiments.monte_carlo import PreparedRun, is_error, run_monte_carlo
 
 SECTOR_NAMES_8 = ("forward", "forward-left", "left", "backward-left", "backward", "backward-right", "right",
                   "forward-right")
@@ -967,8 +967,19 @@ def model_error_rates(runs: list[dict], scenario) -> dict:
     return out
 
 
+def measured_runs(runs: list[dict]) -> list[dict]:
+    """The runs that did not raise (:func:`~dcm_drake.experiments.monte_carlo.error_result`)."""
+    return [r for r in runs if not is_error(r)]
+
+
 def rates(runs: list[dict], scenario) -> dict:
-    return push_rates(runs, scenario) if scenario.kind == "pushes" else model_error_rates(runs, scenario)
+    """The rate tables of the runs that did not raise; those that did are listed under
+    ``errors`` (index, seed, message)."""
+    measured = measured_runs(runs)
+    out = push_rates(measured, scenario) if scenario.kind == "pushes" else model_error_rates(measured, scenario)
+    out["errors"] = [{"index": r.get("index"), "seed": r.get("seed"), "error": r["outcome"]["error"]}
+                     for r in runs if is_error(r)]
+    return out
 
 
 # ---------------------------------------------------------------------------------------------
@@ -1038,8 +1049,8 @@ def _versions() -> dict:
 
 def scenario_from_sweep(variant: dict):
     """The scenario of a ``sweep.json`` variant (to replay a run: ``scenario.run(seed)``)."""
-    cls = {c.__name__: c for c in (HumanoidPushSweep, HumanoidModelErrorSweep, PipPushSweep,
-                                   ReducedModelErrorSweep)}[variant["scenario_class"]]
+    cls = {c.__name__: c for c in (HumanoidPushSweep, HumanoidModelErrorSweep, HumanoidStandingModelErrorSweep,
+                                   PipPushSweep, ReducedModelErrorSweep)}[variant["scenario_class"]]
     fields = {k: (tuple(v) if isinstance(v, list) else v) for k, v in variant["scenario"].items()}
     return cls(**fields)
 
@@ -1064,6 +1075,9 @@ def format_rates(sweep: dict) -> str:
         lines.append(f"{sweep['sweep']} sweep, {label}: {o['successes']}/{o['n']} succeeded "
                      f"({100 * o['rate']:.1f} %); {t['cpu_s_per_run_mean']:.2f} s CPU per run (mean), "
                      f"{t['wall_s']:.1f} s wall for the sweep ({sweep['backend']}, {sweep['jobs']} job(s))")
+        if r.get("errors"):
+            lines.append(f"  {len(r['errors'])} run(s) raised and are left out of the rates: "
+                         + "; ".join(f"run {e['index']} (seed {e['seed']}): {e['error'][:200]}" for e in r["errors"]))
         rows = [("impulse [N s]", "by_impulse", "impulse_Ns"), ("direction", "by_sector", "sector"),
                 ("d_m", "by_d_m", "d_m"), ("k_f / k_f,crit", "by_k_f_ratio", "k_f_ratio")]
         for title, key, field_name in rows:
@@ -1156,7 +1170,7 @@ def plot_push_sweep(sweep: dict, path: Path) -> None:
         theta = np.arange(n) * width
         rates_all = np.array([row["rate"] if row["rate"] is not None else np.nan for row in r["by_sector"]])
         lo, hi = scenario["impulse_range"]
-        upper = [run for run in v["runs"] if run["params"]["impulse_Ns"] >= 0.5 * (lo + hi)]
+        upper = [run for run in measured_runs(v["runs"]) if run["params"]["impulse_Ns"] >= 0.5 * (lo + hi)]
         up = np.full(n, np.nan)
         for j in range(n):
             sel = [run["outcome"]["success"] for run in upper if sector_of(run["params"]["direction_deg"], n) == j]
@@ -1199,7 +1213,7 @@ def plot_model_error_sweep(sweep: dict, path: Path) -> None:
     variants = list(sweep["variants"].items())
     fig, axes = plt.subplots(len(variants), 2, figsize=(13, 5.0 * len(variants)), squeeze=False)
     for (label, v), (ax, ax2) in zip(variants, axes):
-        runs, scenario = v["runs"], v["scenario"]
+        runs, scenario = measured_runs(v["runs"]), v["scenario"]
         d_m = np.array([r["params"]["d_m"] for r in runs])
         ok = np.array([r["outcome"]["success"] for r in runs], bool)
         ratio = np.array([np.nan if r["params"].get("k_f_ratio") is None else r["params"]["k_f_ratio"]
