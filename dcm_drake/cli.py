@@ -801,7 +801,8 @@ def _add_sweep_parser(sub) -> None:
             "               adjustment (0-320 N s as a velocity change)\n"
             "  model-error  mass estimate error d_m in [-0.3, 0.3], CoM offset up to 3 cm, force lag k_f\n"
             "               around k_f,crit,stab (46): the reduced model's measured and closed-form\n"
-            "               stability, or the humanoid's walks (k_f / k_f,crit,stab in [0.5, 20])\n\n"
+            "               stability, or the humanoid (k_f / k_f,crit,stab in [0.5, 20]) walking 3\n"
+            "               steps and standing 8 s, its measured growth rates against the closed form\n\n"
             "Run i's seed is the i-th draw of pydrake's RandomGenerator(--seed): the same runs on every\n"
             "backend. Exit status 0: the sweep ran (falls are its data); 2: bad input."))
     p.add_argument("sweep", choices=("pushes", "model-error"), metavar="SWEEP", help="pushes or model-error")
