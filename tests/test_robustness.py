@@ -233,3 +233,19 @@ def test_script_writes_json_and_figures(tmp_path):
         np.testing.assert_allclose(c[key]["simulated"], c[key]["formula"], atol=1e-6)
     for name in ("fig11.png", "fig12.png"):
         assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_gravity_compensation_error_is_43_with_the_estimated_mass_in_the_spring():
+    """m_hat = (1 + d_m) m leaves d_m m g unaccounted for against the spring m_hat k_xi / b:
+    the same error whatever m, zero for d_m = 0, above the reference for d_m > 0."""
+    k, b, g = 4.0, 0.29, 9.81
+    for d_m in (-0.3, 0.0, 0.25):
+        e = closed.stationary_error_gravity_compensation(d_m, k, b, g)
+        for m in (1.0, 70.0):
+            np.testing.assert_allclose(e, closed.stationary_error_force([0, 0, d_m * m * g], (1 + d_m) * m, k, b),
+                                       rtol=1e-14, atol=1e-16)
+        assert e[0] == e[1] == 0.0 and np.sign(e[2]) == np.sign(d_m)
+    np.testing.assert_allclose(closed.stationary_error_gravity_compensation(0.25, k, b, g)[2],
+                               0.25 * g * b / (1.25 * k), rtol=1e-15)
+    with pytest.raises(InvalidInputError, match="d_m"):
+        closed.stationary_error_gravity_compensation(-1.0, k, b)

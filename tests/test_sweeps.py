@@ -4,6 +4,7 @@ sweeps (humanoid, PIP with and without step adjustment)."""
 
 import dataclasses
 import json
+import math
 
 import numpy as np
 import pytest
@@ -296,9 +297,12 @@ def test_humanoid_mass_estimate_error():
 def test_humanoid_model_error_sample_draws_the_three_errors():
     """The humanoid sweep draws d_m, a CoM offset and k_f / k_f,crit,stab within their ranges,
     k_f from (46) with the walk's b; k_f_ratio_range None draws no lag."""
+    from dcm_drake.builders.humanoid_walk import build_humanoid_walk
     from dcm_drake.core.robustness import kf_crit_stab
 
     scenario = sweeps.HumanoidModelErrorSweep()
+    walk = build_humanoid_walk(scenario.plan(), None, scenario.settings(force_lag_k_f=5.0))
+    assert scenario.b == pytest.approx(math.sqrt(walk.delta_z_vrp / walk.settings.g), rel=1e-15)
     assert scenario.k_f_crit == pytest.approx(kf_crit_stab(scenario.k_xi, scenario.b), rel=1e-15)
     assert 0.28 < scenario.b < 0.30
     draws = [scenario.sample(seed) for seed in range(200)]

@@ -239,9 +239,11 @@ def build_humanoid_walk(plan: FootstepPlan, robot: RobotConfig | None = None,
     state = plant.get_state_output_port(instance)
     connect_walking_pipeline(builder, source, sm, gen)
     builder.Connect(state, estimator.GetInputPort("plant_state"))
+    perturbations = {}  # the model errors of Sec. VI that the settings ask for, by system name
     com_position, com_velocity = estimator.GetOutputPort("com_position"), estimator.GetOutputPort("com_velocity")
     if any(s.com_estimate_offset):
-        offset = builder.AddNamedSystem("com_measurement_offset", ComMeasurementOffset(s.com_estimate_offset))
+        offset = perturbations["com_measurement_offset"] = builder.AddNamedSystem(
+            "com_measurement_offset", ComMeasurementOffset(s.com_estimate_offset))
         builder.Connect(com_position, offset.GetInputPort("com_position"))
         builder.Connect(com_velocity, offset.GetInputPort("com_velocity"))
         com_position = offset.GetOutputPort("com_position_estimated")
@@ -273,8 +275,8 @@ def build_humanoid_walk(plan: FootstepPlan, robot: RobotConfig | None = None,
         force = controller.GetOutputPort("force_external_desired")
     if s.force_lag_k_f is not None:
         # ticks with the QP; starts at the standing force
-        lag = builder.AddNamedSystem("force_lag", SampledForceLag(s.force_lag_k_f, s.control_period,
-                                                                  (0.0, 0.0, mass_hat * s.g)))
+        lag = perturbations["force_lag"] = builder.AddNamedSystem(
+            "force_lag", SampledForceLag(s.force_lag_k_f, s.control_period, (0.0, 0.0, mass_hat * s.g)))
         builder.Connect(force, lag.GetInputPort("force_command"))
         force = lag.GetOutputPort("force")
     builder.Connect(force, qp.GetInputPort("force_external_desired"))
@@ -331,9 +333,6 @@ def build_humanoid_walk(plan: FootstepPlan, robot: RobotConfig | None = None,
                    swing=swing, qp=qp, sensor=sensor, scene_graph=scene_graph)
     if s.toe_off:
         systems.update(toe_off_switch=toe, toe_off_ecmp_projection=projection)
-    if any(s.com_estimate_offset):
-        systems["com_measurement_offset"] = offset
-    if s.force_lag_k_f is not None:
-        systems["force_lag"] = lag
+    systems.update(perturbations)
     return HumanoidWalk(diagram, plan, s, plant, model, control_plant, control_model, q0, dz, mass, systems,
                         logger, log_columns, meshcat, terrain)

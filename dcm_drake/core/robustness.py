@@ -83,6 +83,18 @@ def stationary_error_force(delta_force, mass: float, k_xi: float, b: float) -> n
     return b * f / (mass * k_xi)
 
 
+def stationary_error_gravity_compensation(d_m: float, k_xi: float, b: float, g: float = 9.81) -> np.ndarray:
+    """(43) for the mass estimate ``m_hat = (1 + d_m) m`` of (49) under gravity: the
+    controller's gravity compensation ``m_hat g`` leaves the force ``d_m m g`` upward
+    unaccounted for, against the spring ``m_hat k_xi / b`` of the estimated mass:
+    ``e_xi,stat = d_m g b / ((1 + d_m) k_xi) z`` (independent of ``m``)."""
+    require_finite("d_m", d_m)
+    if not d_m > -1.0:
+        raise InvalidInputError("d_m", "must be > -1 (a positive estimated mass)", d_m)
+    g = require_positive("g", g)
+    return stationary_error_force([0.0, 0.0, d_m * g], 1.0 + d_m, k_xi, b)
+
+
 # --------------------------------------------------------------------------- (44)-(48)
 def force_lag_matrix(k_xi: float, b: float, k_f: float, mass: float) -> np.ndarray:
     """Eq. (45): the 9x9 system matrix with the force lag (44), state ``[x, xi, F]``::

@@ -455,9 +455,10 @@ class HumanoidModelErrorSweep(_HumanoidWalkFields):
 
     def predicted_dcm_error(self, params: dict, b: float, g: float) -> np.ndarray:
         """(40) + (43): the stationary error of the true DCM, ``xi - xi_d``."""
-        d_m = params["d_m"]
-        return (np.array([0.0, 0.0, d_m * g * b / ((1.0 + d_m) * self.k_xi)])
-                - np.asarray(params["com_offset_m"], float))
+        from dcm_drake.core import robustness as closed
+
+        return (closed.stationary_error_com_offset(params["com_offset_m"], self.k_xi, b)
+                + closed.stationary_error_gravity_compensation(params["d_m"], self.k_xi, b, g))
 
     def prepare(self, seed: int) -> PreparedRun:
         return self.prepare_params(self.sample(seed))
@@ -496,9 +497,7 @@ class HumanoidModelErrorSweep(_HumanoidWalkFields):
         return PreparedRun(simulator, finish)
 
     def run(self, seed: int) -> dict:
-        prepared = self.prepare(seed)
-        prepared.simulator.AdvanceTo(self.final_time)
-        return prepared.finish(prepared.simulator.get_context())
+        return self.run_params(self.sample(seed))
 
     def run_params(self, params: dict) -> dict:
         prepared = self.prepare_params(params)
@@ -530,12 +529,12 @@ class HumanoidStandingModelErrorSweep(HumanoidModelErrorSweep):
     envelope of ``|xi - xi_eq|`` (``xi_eq = xi_d +`` the predicted stationary error (40),
     (43)) between the ``window`` s before ``horizon / 2`` and before the end (a run that
     falls or diverges -- its DCM ``divergence`` farther from ``xi_eq`` than at the start -- ends
-    early: unstable); success:
-    no fall and a negative rate or an envelope at the end below ``resolution`` (the
-    humanoid settles within a few tenths of a millimetre of the predicted equilibrium, and
-    a fast-decaying error reaches that floor before ``horizon / 2``; only runs that ran the
-    whole horizon with both envelopes above it have their rate compared with the closed form). This is the test of (46) on the humanoid: the whole-body
-    plant, the QP and the control tick in the loop instead of a point mass."""
+    early: unstable); success: no fall and a negative rate or an envelope at the end below
+    ``resolution`` (the humanoid settles within a few tenths of a millimetre of the
+    predicted equilibrium, and a fast-decaying error reaches that floor before
+    ``horizon / 2``; only runs that ran the whole horizon with both envelopes above it have
+    their rate compared with the closed form). This is the test of (46) on the humanoid:
+    the whole-body plant, the QP and the control tick in the loop instead of a point mass."""
 
     start_time: float = 1.0e6  # never within the horizon: the robot stands
     horizon: float = 8.0
@@ -565,15 +564,12 @@ class HumanoidStandingModelErrorSweep(HumanoidModelErrorSweep):
         params = super().sample(seed)
         offset = np.asarray(params["com_offset_m"], float)
         length = float(np.linalg.norm(offset))
-        # the same draw, its length mapped from [0, max] onto [min, max]
-        scale = (self.com_offset_min + length * (1.0 - self.com_offset_min / self.com_offset_max)) / length \
-            if length > 0.0 and self.com_offset_max > 0.0 else 0.0
-        params["com_offset_m"] = (scale * offset).tolist()
+        if length > 0.0:  # the same draw, its length mapped from [0, max] onto [min, max]
+            lo, hi = self.com_offset_min, self.com_offset_max
+            params["com_offset_m"] = ((lo + length * (hi - lo) / hi) / length * offset).tolist()
         return params
 
     def prepare_params(self, params: dict) -> PreparedRun:
-        from dcm_drake.core.robustness import kf_crit_stab
-
         clock = _clock()
         walk, simulator, monitor, b, predicted = self._walk_with_errors(params)
 
@@ -590,7 +586,7 @@ class HumanoidStandingModelErrorSweep(HumanoidModelErrorSweep):
             analytic = growth_rate_closed_form(self.k_xi, b, params["k_f"], params["d_m"])
             outcome.update({
                 "success": stable, "stable_measured": stable,
-                "stable_analytic": params["k_f"] is None or params["k_f"] > kf_crit_stab(self.k_xi, b),
+                "stable_analytic": params["k_f"] is None or params["k_f"] > self.k_f_crit,
                 "growth_rate_measured": rate, "growth_rate_analytic": analytic, "growth_rate_resolved": resolved,
                 "envelope_half": e1, "envelope_end": e2, "distance_to_equilibrium_end": float(e[-1]),
                 "predicted_dcm_error_end_vector": predicted, "predicted_dcm_error_z": float(predicted[2]),
