@@ -1,0 +1,82 @@
+"""What the sweep scenarios share: range and count checks, the push windows (single
+supports) and push sampling, and the run result (``params``, ``outcome``, timing) as JSON."""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from dcm_drake.errors import InvalidInputError, require_finite
+
+
+def _range(name: str, value, low: float = -math.inf, high: float = math.inf) -> None:
+    require_finite(name, value)
+    lo, hi = value
+    if not (low <= lo <= hi <= high):
+        raise InvalidInputError(name, f"must be (low, high) with {low:g} <= low <= high <= {high:g}", value)
+
+
+def _count(name: str, value, low: int = 1) -> None:
+    if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or value < low:
+        raise InvalidInputError(name, f"must be an integer >= {low}", value)
+
+
+def _single_supports(plan, t_start: float, steps) -> list[tuple[float, float]]:
+    """``(t0, t1)`` of the single supports ``SS_k``, ``k`` in ``steps``."""
+    from dcm_drake.core.walking_phases import Phase, phase_schedule
+
+    return [(p.t_start, p.t_end) for p in phase_schedule(plan, t_start)
+            if p.phase is Phase.SINGLE_SUPPORT and p.step in steps]
+
+
+def _check_push_steps(name: str, steps, n_steps: int) -> None:
+    if not steps or any(not isinstance(k, (int, np.integer)) or not 1 <= k <= n_steps for k in steps):
+        raise InvalidInputError(name, f"must be step numbers in [1, {n_steps}]", steps)
+
+
+def sample_push(rng: np.random.Generator, impulse_range, windows) -> dict:
+    """Impulse magnitude uniform over ``impulse_range`` [N s], direction uniform over
+    ``[0, 360)`` deg (from +x towards +y), start time uniform over the union of ``windows``."""
+    magnitude = float(rng.uniform(*impulse_range))
+    direction = float(rng.uniform(0.0, 360.0))
+    lengths = np.array([t1 - t0 for t0, t1 in windows])
+    u = float(rng.uniform(0.0, lengths.sum()))
+    k = min(int(np.searchsorted(np.cumsum(lengths), u, side="right")), len(windows) - 1)
+    t = windows[k][0] + (u - float(np.sum(lengths[:k])))
+    return {"impulse_Ns": magnitude, "direction_deg": direction, "time_s": float(min(t, windows[k][1]))}
+
+
+def horizontal(direction_deg: float) -> np.ndarray:
+    a = math.radians(direction_deg)
+    return np.array([math.cos(a), math.sin(a), 0.0])
+
+
+def _jsonable(value):
+    if isinstance(value, dict):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return _jsonable(value.tolist())
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None if math.isnan(value) else ("inf" if value > 0 else "-inf")
+    return value
+
+
+def _clock():
+    return time.perf_counter(), time.process_time()
+
+
+def _since(clock) -> tuple[float, float]:
+    wall, cpu = clock
+    return time.perf_counter() - wall, time.process_time() - cpu
+
+
+def _finish_result(params: dict, outcome: dict, clock, simulated: float) -> dict:
+    wall, cpu = _since(clock)
+    return {"params": _jsonable(params), "outcome": _jsonable(outcome), "cpu_s": cpu, "wall_s": wall,
+            "simulated_s": float(simulated)}
