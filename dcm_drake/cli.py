@@ -74,7 +74,8 @@ def _add_common(p: argparse.ArgumentParser, *, plots: str, log: str | None, out:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from dcm_drake.scenario import GENERATOR_CHOICES, shipped_scenarios
+    from dcm_drake.scenario import shipped_scenarios
+    from dcm_drake.scenario_schema import GENERATOR_CHOICES
 
     shipped = [n for n in shipped_scenarios() if n != "pip"]
     parser = _Parser(prog=PROG, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -315,7 +316,7 @@ def check_positive_option(option: str, value: float | None, unit: str = "") -> N
 
 
 def check_seed(value: int | None) -> None:
-    from dcm_drake.scenario import SEED_MAX
+    from dcm_drake.scenario_schema import SEED_MAX
 
     if value is not None and not 0 <= value <= SEED_MAX:
         raise InvalidInputError("--seed", f"must be an integer in [0, {SEED_MAX}]", value)
@@ -331,7 +332,7 @@ def _scenario_path(args) -> Path:
 
 
 def _overrides(args) -> list[tuple[str, object]]:
-    from dcm_drake.scenario import parse_override
+    from dcm_drake.scenario_yaml import parse_override
 
     return [parse_override(text) for text in args.overrides]
 
@@ -346,7 +347,9 @@ def serve_forever(meshcat) -> None:
 
 
 def cmd_walk(args) -> int:
-    from dcm_drake.scenario import dump_scenario, read_yaml, scenario_from_data, walk_setup
+    from dcm_drake.scenario import dump_scenario, scenario_from_data
+    from dcm_drake.scenario_setup import walk_setup
+    from dcm_drake.scenario_yaml import read_yaml
 
     out = _Output(args.quiet)
     check_positive_option("--duration", args.duration, "s")
@@ -362,7 +365,7 @@ def cmd_walk(args) -> int:
     data = {} if data is None else data
     if not isinstance(data, dict):
         scenario_from_data(data, where=where)  # raises: the file must hold a mapping
-    from dcm_drake.scenario import apply_override
+    from dcm_drake.scenario_yaml import apply_override
 
     for key, value in _overrides(args):
         data = apply_override(data, key, value, f"{where} (--set)")
@@ -545,7 +548,8 @@ def figure_function(module: str, name: str, script: str):
 # pip
 # ---------------------------------------------------------------------------------------------
 def cmd_pip(args) -> int:
-    from dcm_drake.scenario import load_pip_scenario, resolve_scenario_path
+    from dcm_drake.pip_scenario import load_pip_scenario
+    from dcm_drake.scenario import resolve_scenario_path
 
     out = _Output(args.quiet)
     check_positive_option("--k-xi", args.k_xi, "1/s")

@@ -1,0 +1,169 @@
+"""The bounds of a typed scenario (durations, gains and ``delta_z_vrp`` > 0, friction in
+(0, 2], ...); the first broken rule raises :class:`~dcm_drake.errors.InvalidInputError`
+naming the key."""
+
+import dataclasses
+from pathlib import Path
+
+from dcm_drake.errors import InvalidInputError
+from dcm_drake.scenario_schema import (GENERATOR_CHOICES, MAX_STEPS, MU_MAX, SEED_MAX, SIDES, SOLVER_CHOICES,
+                                       BlockField, FlatGround, Footholds, Gains, Limits, Scenario, Staircase,
+                                       StraightWalk, TerrainSteps, Weights)
+
+
+class _Checker:
+    def __init__(self, where: str):
+        self.where = where
+
+    def fail(self, key: str, bound: str, value=None):
+        raise InvalidInputError(f"{self.where}: {key}", bound, value)
+
+    def positive(self, key: str, value, unit: str = ""):
+        if not value > 0:
+            self.fail(key, f"must be > 0{' ' + unit if unit else ''}", value)
+
+    def nonnegative(self, key: str, value, unit: str = ""):
+        if not value >= 0:
+            self.fail(key, f"must be >= 0{' ' + unit if unit else ''}", value)
+
+    def choice(self, key: str, value, choices):
+        if value not in choices:
+            self.fail(key, f"must be one of {', '.join(choices)}", value)
+
+    def int_range(self, key: str, value, low: int, high: int):
+        if not low <= value <= high:
+            self.fail(key, f"must be an integer in [{low}, {high}]", value)
+
+    def vector(self, key: str, value, n: int = 3):
+        if len(value) != n:
+            self.fail(key, f"must have {n} components", value)
+
+
+def validate_scenario(s: Scenario, where: str = "scenario") -> None:
+    """Bounds of a typed :class:`Scenario` (the plan's own rules are checked when it is
+    built, in :func:`walk_setup`)."""
+    c = _Checker(where)
+    if s.robot and not Path(s.robot).is_file():
+        c.fail("robot", "robot config file not found", s.robot)
+    # Terrain
+    t = s.terrain
+    if isinstance(t, Staircase):
+        if not t.height_differences:
+            c.fail("terrain.height_differences", "needs at least one tread", [])
+        if len(t.height_differences) > MAX_STEPS:
+            c.fail("terrain.height_differences", f"at most {MAX_STEPS} treads", len(t.height_differences))
+        c.positive("terrain.tread_depth", t.tread_depth, "m")
+        c.positive("terrain.width", t.width, "m")
+    elif isinstance(t, BlockField):
+        c.int_range("terrain.n_columns", t.n_columns, 1, MAX_STEPS)
+        c.int_range("terrain.lanes", t.lanes, 1, 100)
+        c.positive("terrain.block_length", t.block_length, "m")
+        c.positive("terrain.block_width", t.block_width, "m")
+        c.nonnegative("terrain.height_range", t.height_range, "m")
+        c.int_range("terrain.seed", t.seed, 0, SEED_MAX)
+    # Plan
+    p = s.plan
+    if isinstance(p, StraightWalk):
+        c.int_range("plan.n_steps", p.n_steps, 1, MAX_STEPS)
+        c.positive("plan.step_width", p.step_width, "m")
+        c.choice("plan.first_foot", p.first_foot, SIDES)
+    elif isinstance(p, TerrainSteps):
+        c.choice("plan.first_foot", p.first_foot, SIDES)
+        if isinstance(t, FlatGround):
+            c.fail("plan", "!TerrainSteps needs a terrain with treads or blocks (terrain: !Staircase or "
+                   "!BlockField); on flat ground use !StraightWalk or !Footholds")
+        if p.step_width is not None:
+            if isinstance(t, BlockField):
+                c.fail("plan.step_width", "must be null on a !BlockField (the feet step on the lane centres, "
+                       "terrain.block_width apart)", p.step_width)
+            c.positive("plan.step_width", p.step_width, "m")
+        if isinstance(t, BlockField) and t.lanes != 2:
+            c.fail("terrain.lanes", "must be 2 for plan !TerrainSteps (a lane per foot)", t.lanes)
+    elif isinstance(p, Footholds):
+        if not p.steps:
+            c.fail("plan.steps", "needs at least one step", [])
+        if len(p.steps) > MAX_STEPS:
+            c.fail("plan.steps", f"at most {MAX_STEPS} steps", len(p.steps))
+        for name, side in (("initial_left", "left"), ("initial_right", "right")):
+            f = getattr(p, name)
+            c.vector(f"plan.{name}.position", f.position)
+            if f.side not in ("", side):
+                c.fail(f"plan.{name}.side", f"must be {side} (or omitted)", f.side)
+            if f.duration is not None:
+                c.fail(f"plan.{name}.duration", "only steps have a duration", f.duration)
+        for i, f in enumerate(p.steps):
+            c.vector(f"plan.steps[{i}].position", f.position)
+            c.choice(f"plan.steps[{i}].side", f.side, SIDES)
+            if f.duration is not None:
+                c.positive(f"plan.steps[{i}].duration", f.duration, "s")
+    # Timing (the humanoid needs double supports: both feet carry it between steps)
+    tm = s.timing
+    c.positive("timing.t_step", tm.t_step, "s")
+    c.positive("timing.t_ds", tm.t_ds, "s (the humanoid needs double support between steps)")
+    if not tm.t_ds < tm.t_step:
+        c.fail("timing.t_ds", f"must be < timing.t_step = {tm.t_step:g} s", tm.t_ds)
+    for name in ("alpha_ds_ini", "alpha_ht"):
+        if not 0.0 <= getattr(tm, name) <= 1.0:
+            c.fail(f"timing.{name}", "must lie in [0, 1]", getattr(tm, name))
+    c.nonnegative("timing.t_initial_transfer", tm.t_initial_transfer, "s")
+    # Foot and limits
+    c.positive("foot.length", s.foot.length, "m")
+    c.positive("foot.width", s.foot.width, "m")
+    half = 0.5 * s.foot.length
+    if not -half <= s.foot.heel_ecmp_offset <= s.foot.toe_ecmp_offset <= half:
+        c.fail("foot.heel_ecmp_offset", f"need -length/2 <= heel_ecmp_offset <= toe_ecmp_offset <= length/2 "
+               f"(length {s.foot.length:g} m, toe_ecmp_offset {s.foot.toe_ecmp_offset:g} m)", s.foot.heel_ecmp_offset)
+    for f in dataclasses.fields(Limits):
+        if f.name == "min_step_width":
+            continue
+        c.positive(f"limits.{f.name}", getattr(s.limits, f.name))
+    # Controller
+    ct = s.controller
+    c.choice("controller.generator", ct.generator, GENERATOR_CHOICES)
+    c.positive("controller.k_xi", ct.k_xi, "1/s")
+    if ct.delta_z_vrp is not None:
+        c.positive("controller.delta_z_vrp", ct.delta_z_vrp, "m")
+        if ct.delta_z_vrp > 5.0:
+            c.fail("controller.delta_z_vrp", "must be <= 5 m (the CoM height above the feet)", ct.delta_z_vrp)
+    c.positive("controller.g", ct.g, "m/s^2")
+    if ct.n_preview is not None:
+        c.int_range("controller.n_preview", ct.n_preview, 2, MAX_STEPS + 2)
+    c.positive("controller.control_period", ct.control_period, "s")
+    if ct.control_period > 0.1:
+        c.fail("controller.control_period", "must be <= 0.1 s", ct.control_period)
+    c.nonnegative("controller.start_time", ct.start_time, "s")
+    c.nonnegative("controller.swing_clearance", ct.swing_clearance, "m")
+    c.vector("controller.swing_travel", ct.swing_travel, 2)
+    a, b = ct.swing_travel
+    if not 0.0 <= a < b <= 1.0:
+        c.fail("controller.swing_travel", "need 0 <= start < end <= 1 (fractions of the swing)", ct.swing_travel)
+    c.choice("controller.solver", ct.solver, SOLVER_CHOICES)
+    c.positive("controller.toe_off_knee_threshold", ct.toe_off_knee_threshold, "rad")
+    # Gains and weights
+    for f in dataclasses.fields(Gains):
+        c.positive(f"gains.{f.name}", getattr(s.gains, f.name))
+    for f in dataclasses.fields(Weights):
+        c.nonnegative(f"weights.{f.name}", getattr(s.weights, f.name))
+    # Perturbations (their times against the run: in walk_setup)
+    for i, push in enumerate(s.perturbations.pushes):
+        key = f"perturbations.pushes[{i}]"
+        c.nonnegative(f"{key}.t_start", push.t_start, "s")
+        c.positive(f"{key}.duration", push.duration, "s")
+        c.vector(f"{key}.force", push.force)
+    for i, w in enumerate(s.perturbations.force_windows):
+        key = f"perturbations.force_windows[{i}]"
+        c.nonnegative(f"{key}.t_start", w.t_start, "s")
+        if not w.t_end > w.t_start:
+            c.fail(f"{key}.t_end", f"must be > t_start = {w.t_start:g} s", w.t_end)
+        c.vector(f"{key}.force", w.force)
+    # Simulation
+    sim = s.simulation
+    if sim.duration is not None:
+        c.positive("simulation.duration", sim.duration, "s")
+    c.nonnegative("simulation.settle", sim.settle, "s")
+    c.positive("simulation.time_step", sim.time_step, "s")
+    if sim.time_step > 0.01:
+        c.fail("simulation.time_step", "must be <= 0.01 s", sim.time_step)
+    if sim.mu is not None and not 0.0 < sim.mu <= MU_MAX:
+        c.fail("simulation.mu", f"must lie in (0, {MU_MAX:g}]", sim.mu)
+    c.positive("simulation.log_period", sim.log_period, "s")

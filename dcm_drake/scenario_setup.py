@@ -1,0 +1,144 @@
+"""A validated scenario converted to what a walk needs (:class:`WalkSetup`): the terrain,
+the footstep plan (its own errors named as scenario keys), the settings, the pushes and
+the duration."""
+
+import dataclasses
+import math
+import re
+
+from dcm_drake.core.footstep_plan import FootGeometry, PlanLimits
+from dcm_drake.core.force_mapping import QpWeights, TaskGains
+from dcm_drake.errors import InvalidInputError
+from dcm_drake.scenario_bounds import _Checker
+from dcm_drake.scenario_schema import BlockField, Footholds, Scenario, Staircase, StraightWalk, TerrainSteps, WalkSetup
+
+
+_PLAN_FIELDS = (  # FootstepPlan field -> scenario key, for the messages of the plan's validation
+    (r"^FootstepPlan\.foot\.", "foot."),
+    (r"^FootstepPlan\.limits\.", "limits."),
+    (r"^FootstepPlan\.(t_ds|alpha_ds_ini|alpha_ht|t_initial_transfer)$", r"timing.\1"),
+)
+
+
+def _plan_error(error: InvalidInputError, scenario: Scenario, where: str) -> InvalidInputError:
+    """The plan's own error, its field named as a scenario key."""
+    name = error.field
+    for pattern, repl in _PLAN_FIELDS:
+        if re.match(pattern, name):
+            key = re.sub(pattern, repl, name)
+            return InvalidInputError(f"{where}: {key}", error.bound, error.value)
+    if isinstance(scenario.plan, Footholds):
+        m = re.match(r"^FootstepPlan\.(steps\[\d+\]|initial_left|initial_right)(.*)$", name)
+        if m:
+            return InvalidInputError(f"{where}: plan.{m.group(1)}{m.group(2)}", error.bound, error.value)
+        m = re.match(r"^FootstepPlan\.step_durations\[(\d+)\]$", name)
+        if m:
+            return InvalidInputError(f"{where}: plan.steps[{m.group(1)}].duration", error.bound, error.value)
+    return InvalidInputError(f"{where}: plan", f"makes an invalid footstep plan: {error}")
+
+
+def _make_terrain(s: Scenario):
+    from dcm_drake.core import terrain as core
+
+    t = s.terrain
+    if isinstance(t, Staircase):
+        return core.Staircase(height_differences=tuple(t.height_differences), tread_depth=t.tread_depth,
+                              first_tread_x=t.first_tread_x, width=t.width)
+    if isinstance(t, BlockField):
+        return core.BlockField(n_columns=t.n_columns, block_length=t.block_length, block_width=t.block_width,
+                               lanes=t.lanes, height_range=t.height_range, x_start=t.x_start, seed=t.seed)
+    return None
+
+
+def _make_plan(s: Scenario, terrain, where: str):
+    from dcm_drake.core import terrain as core
+    from dcm_drake.core.footstep_plan import Foothold, FootstepPlan, on_height_field, straight_walk
+
+    tm = s.timing
+    timing = dict(t_ds=tm.t_ds, alpha_ds_ini=tm.alpha_ds_ini, alpha_ht=tm.alpha_ht,
+                  t_initial_transfer=tm.t_initial_transfer, foot=FootGeometry(**dataclasses.asdict(s.foot)),
+                  limits=PlanLimits(**dataclasses.asdict(s.limits)))
+    p = s.plan
+    if isinstance(p, StraightWalk):
+        args = dict(first_step_length=p.first_step_length, first_foot=p.first_foot, close_feet=p.close_feet,
+                    t_step=tm.t_step, **timing)
+        if terrain is None:
+            return straight_walk(p.n_steps, p.step_length, p.step_width, **args)
+        return on_height_field(terrain.height, p.n_steps, p.step_length, p.step_width, **args)
+    if isinstance(p, TerrainSteps):
+        if isinstance(terrain, core.Staircase):
+            width = 0.19 if p.step_width is None else p.step_width
+            return terrain.plan(width, first_foot=p.first_foot, t_step=tm.t_step, close_feet=p.close_feet, **timing)
+        return terrain.plan(first_foot=p.first_foot, t_step=tm.t_step, close_feet=p.close_feet, **timing)
+    # Footholds: each on the terrain's surface.
+    surface = terrain if terrain is not None else core.FlatGround()
+    feet = [("initial_left", p.initial_left, "left"), ("initial_right", p.initial_right, "right")]
+    feet += [(f"steps[{i}]", f, f.side) for i, f in enumerate(p.steps)]
+    made = []
+    for key, f, side in feet:
+        x, y, z = f.position
+        height = surface.height(x, y)
+        if abs(z - height) > 1e-3:
+            raise InvalidInputError(f"{where}: plan.{key}.position",
+                                    f"must lie on the terrain's surface (z = {height:.4g} m at x, y; "
+                                    f"tolerance 1 mm)", f.position)
+        made.append(Foothold(f.position, f.yaw, side))
+    durations = tuple(tm.t_step if f.duration is None else f.duration for f in p.steps)
+    return FootstepPlan(made[0], made[1], tuple(made[2:]), durations, **timing)
+
+
+def walk_setup(scenario: Scenario, *, where: str = "scenario", robot=None) -> WalkSetup:
+    """Plan, settings, terrain, pushes and duration of a validated scenario. Raises
+    :class:`InvalidInputError` (keys named) when the plan it makes breaks a rule or a push
+    falls outside the run. ``robot``: a loaded :class:`RobotConfig` (default: load
+    ``scenario.robot``)."""
+    from dcm_drake.builders.humanoid_walk import WalkSettings
+    from dcm_drake.core.dcm_trajectory import check_generator_for_plan
+    from dcm_drake.core.generators import make_generator
+    from dcm_drake.experiments.walk import plan_duration
+    from dcm_drake.robot_config import load_robot_config
+    from dcm_drake.systems.pushes import Push
+
+    s = scenario
+    c = _Checker(where)
+    if robot is None:
+        robot = load_robot_config(s.robot) if s.robot else load_robot_config()
+    try:
+        terrain = _make_terrain(s)
+    except InvalidInputError as error:
+        raise InvalidInputError(f"{where}: terrain", str(error)) from None
+    try:
+        plan = _make_plan(s, terrain, where)
+    except InvalidInputError as error:
+        if error.field.startswith(f"{where}: "):
+            raise
+        raise _plan_error(error, s, where) from None
+    ct, sim = s.controller, s.simulation
+    settings = WalkSettings(
+        generator=ct.generator, k_xi=ct.k_xi, delta_z_vrp=ct.delta_z_vrp, g=ct.g, n_preview=ct.n_preview,
+        control_period=ct.control_period, time_step=sim.time_step, start_time=ct.start_time, mu=sim.mu,
+        swing_clearance=ct.swing_clearance, swing_travel=tuple(ct.swing_travel),
+        weights=QpWeights(**dataclasses.asdict(s.weights)), gains=TaskGains(**dataclasses.asdict(s.gains)),
+        solver=ct.solver, log_period=sim.log_period, toe_off=ct.toe_off,
+        toe_off_knee_threshold=ct.toe_off_knee_threshold)
+    try:
+        check_generator_for_plan(make_generator(ct.generator, 1.0, ct.g), plan)
+    except InvalidInputError as error:
+        raise _plan_error(error, s, where) from None
+    duration = sim.duration if sim.duration is not None else plan_duration(plan, settings) + sim.settle
+    if not math.isfinite(duration):
+        c.fail("simulation.duration", "the run must end (finite duration)", duration)
+    source = "simulation.duration" if sim.duration is not None else "the plan plus simulation.settle"
+    pushes = []
+    for i, push in enumerate(s.perturbations.pushes):
+        key = f"perturbations.pushes[{i}]"
+        if push.t_start + push.duration > duration:
+            c.fail(f"{key}.t_start", f"the push must lie within the run [0, {duration:g}] s ({source}); it ends "
+                   f"at t_start + duration = {push.t_start + push.duration:g} s", push.t_start)
+        pushes.append(Push(push.t_start, push.duration, tuple(push.force)))
+    for i, w in enumerate(s.perturbations.force_windows):
+        key = f"perturbations.force_windows[{i}]"
+        if w.t_end > duration:
+            c.fail(f"{key}.t_end", f"must lie within the run [0, {duration:g}] s ({source})", w.t_end)
+        pushes.append(Push(w.t_start, w.t_end - w.t_start, tuple(w.force)))
+    return WalkSetup(s.name, plan, settings, terrain, tuple(pushes), float(duration), robot, s)
