@@ -302,6 +302,15 @@ def check_output_dir(option: str, path: Path | None) -> None:
     _check_parent(option, path)
 
 
+def check_outputs(args) -> None:
+    """The output options the command has, in this order: ``--record`` (.html), ``--log``
+    (.npz or .csv), ``--plots`` and ``--out`` (folders); each must be creatable."""
+    check_output_file("--record", getattr(args, "record", None), (".html",))
+    check_output_file("--log", getattr(args, "log", None), (".npz", ".csv"))
+    check_output_dir("--plots", getattr(args, "plots", None))
+    check_output_dir("--out", getattr(args, "out", None))
+
+
 def _check_parent(option: str, path: Path) -> None:
     for parent in path.parents:
         if parent.exists():
@@ -354,10 +363,7 @@ def cmd_walk(args) -> int:
     out = _Output(args.quiet)
     check_positive_option("--duration", args.duration, "s")
     check_seed(args.seed)
-    check_output_file("--record", args.record, (".html",))
-    check_output_file("--log", args.log, (".npz", ".csv"))
-    check_output_dir("--plots", args.plots)
-    check_output_dir("--out", args.out)
+    check_outputs(args)
     path = _scenario_path(args)
     given = args.scenario or args.name
     where = given if given and Path(given).is_file() else _display_path(path)
@@ -558,10 +564,7 @@ def cmd_pip(args) -> int:
     if args.jobs < 1:
         raise InvalidInputError("--jobs", "must be an integer >= 1", args.jobs)
     check_seed(args.seed)
-    check_output_file("--record", args.record, (".html",))
-    check_output_file("--log", args.log, (".npz", ".csv"))
-    check_output_dir("--plots", args.plots)
-    check_output_dir("--out", args.out)
+    check_outputs(args)
     overrides = _overrides(args)
     if args.k_xi is not None:
         overrides.append(("pip.k_xi", args.k_xi))
@@ -656,9 +659,7 @@ def _json_default(value):
 # ---------------------------------------------------------------------------------------------
 def cmd_fig9(args) -> int:
     out = _Output(args.quiet)
-    check_output_dir("--plots", args.plots)
-    check_output_file("--log", args.log, (".npz", ".csv"))
-    check_output_dir("--out", args.out)
+    check_outputs(args)
     format_table = figure_function("fig9", "format_table", "fig9_generators.py") if not args.quiet else None
     plots = None
     if args.plots:
@@ -729,8 +730,7 @@ def cmd_robustness(args) -> int:
     fig11_k = args.fig11_k_xi if args.fig11_k_xi is not None else (3.0 if 3.0 in gains else gains[0])
     if fig11_k not in gains:
         raise InvalidInputError("--fig11-k-xi", f"must be one of the --k-xi gains {list(gains)}", fig11_k)
-    check_output_dir("--plots", args.plots)
-    check_output_dir("--out", args.out)
+    check_outputs(args)
     plots = None
     if args.plots:
         plots = (figure_function("robustness", "plot_fig11", "robustness.py"),
@@ -767,7 +767,7 @@ def _bench_sections() -> dict:
 
 def cmd_bench(args) -> int:
     out = _Output(args.quiet)
-    check_output_dir("--out", args.out)
+    check_outputs(args)
     sections = _bench_sections()
     results = {}
     for name in args.only or sections:
@@ -878,7 +878,7 @@ def cmd_sweep(args) -> int:
         if not dask_available():
             raise InvalidInputError("--backend", "dask needs the packages dask and distributed (pip install "
                                     "'dcm_drake[cluster]')", "dask")
-    check_output_dir("--out", args.out)
+    check_outputs(args)
     from dcm_drake.experiments.sweeps import format_rates, run_sweep, sweep_scenarios, write_sweep
 
     scenarios = sweep_scenarios(args.sweep, args.model, args.step_adjustment or "both")
