@@ -1,0 +1,134 @@
+"""``dcm-walk sweep``: its options, their checks and the command (Monte Carlo sweeps of
+:mod:`dcm_drake.experiments.sweeps`)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from dcm_drake.cli import EXIT_OK, _Formatter, _Output, check_outputs
+from dcm_drake.errors import InvalidInputError
+
+SWEEP_RUNS_MAX = 100_000
+SWEEP_DEFAULT_RUNS = {"pushes": 200, "model-error": 100}
+
+
+def add_sweep_parser(sub) -> None:
+    from dcm_drake.experiments.monte_carlo import BACKENDS, MAX_JOBS, SEED_MAX
+
+    p = sub.add_parser(
+        "sweep", help="Monte Carlo statistics: random pushes or model errors, success rates and plots",
+        formatter_class=_Formatter, description=(
+            "Monte Carlo sweeps (dcm_drake.experiments.sweeps): many runs of one scenario, each run's\n"
+            "parameters drawn from its seed, success rates per parameter bin.\n\n"
+            "  pushes       one push per run on a straight flat walk: impulse uniform in bins, horizontal\n"
+            "               direction uniform (8 sectors), start time uniform over single supports;\n"
+            "               humanoid (0-40 N s on the torso, 0.1 s) or the PIP with and without step\n"
+            "               adjustment (0-320 N s as a velocity change)\n"
+            "  model-error  mass estimate error d_m in [-0.3, 0.3], CoM offset up to 3 cm, force lag k_f\n"
+            "               around k_f,crit,stab (46): the reduced model's measured and closed-form\n"
+            "               stability, or the humanoid (k_f / k_f,crit,stab in [0.5, 20]) walking 3\n"
+            "               steps and standing 8 s, its measured growth rates against the closed form\n\n"
+            "Run i's seed is the i-th draw of pydrake's RandomGenerator(--seed): the same runs on every\n"
+            "backend. Exit status 0: the sweep ran (falls are its data); 2: bad input."))
+    p.add_argument("sweep", choices=("pushes", "model-error"), metavar="SWEEP", help="pushes or model-error")
+    g = p.add_argument_group("sweep")
+    g.add_argument("--model", choices=("humanoid", "pip", "reduced"), default="humanoid",
+                   help="pushes: humanoid or pip; model-error: humanoid or reduced (default humanoid)")
+    g.add_argument("--step-adjustment", choices=("on", "off", "both"), default=None,
+                   help="--model pip only: with step adjustment, without, or both (default both: the same seeds "
+                   "for both)")
+    g.add_argument("--runs", type=int, metavar="N",
+                   help=f"runs per variant, 1 to {SWEEP_RUNS_MAX} (default {SWEEP_DEFAULT_RUNS['pushes']} for pushes, "
+                   f"{SWEEP_DEFAULT_RUNS['model-error']} for model-error)")
+    g.add_argument("--seed", type=int, default=0, metavar="N",
+                   help=f"master seed, 0 to {SEED_MAX} (default 0)")
+    g = p.add_argument_group("execution")
+    g.add_argument("--backend", choices=BACKENDS, default="drake",
+                   help="drake: pydrake's MonteCarloSimulation (serial in pydrake; --jobs > 1 runs chunks of "
+                   "seeds in that many processes); serial: a plain loop; dask: dask.distributed (pip install "
+                   "'dcm_drake[cluster]'), one task per run (default drake)")
+    g.add_argument("--jobs", type=int, default=1, metavar="N",
+                   help=f"worker processes, 1 to {MAX_JOBS}: of the drake backend, or of the dask backend's "
+                   "LocalCluster when --scheduler is not given (default 1)")
+    g.add_argument("--scheduler", metavar="ADDRESS",
+                   help="--backend dask only: the address of a running dask scheduler (tcp://HOST:PORT); its "
+                   "workers need dcm_drake installed (default: a LocalCluster of --jobs workers on this machine)")
+    g = p.add_argument_group("output")
+    g.add_argument("--out", type=Path, metavar="DIR",
+                   help="write DIR/sweep.json (every run's seed, parameters and outcome; the rate tables; timing) "
+                   "and DIR/sweep.png (success rate vs impulse and a polar plot of the direction sectors; for "
+                   "model-error the (d_m, k_f) plane with the analytic boundary)")
+    g.add_argument("--quiet", action="store_true", help="no progress lines (the rate tables and written paths are "
+                   "still printed)")
+    g.add_argument("--debug", action="store_true", help="print the traceback of an error (bad input too)")
+    p.set_defaults(func=cmd_sweep)
+
+
+def check_scheduler_address(value: str | None) -> None:
+    import re
+
+    if value is None:
+        return
+    if not re.fullmatch(r"(tcp|tls|inproc|ws|wss)://[^\s/:]+(:\d{1,5})?|[^\s/:]+:\d{1,5}", value):
+        raise InvalidInputError("--scheduler", "must be a dask scheduler address such as tcp://HOST:PORT", value)
+
+
+def cmd_sweep(args) -> int:
+    from dcm_drake.experiments.monte_carlo import MAX_JOBS, SEED_MAX
+
+    out = _Output(args.quiet)
+    allowed = {"pushes": ("humanoid", "pip"), "model-error": ("humanoid", "reduced")}[args.sweep]
+    if args.model not in allowed:
+        raise InvalidInputError("--model", f"must be one of {', '.join(allowed)} for the {args.sweep} sweep",
+                                args.model)
+    if args.step_adjustment is not None and args.model != "pip":
+        raise InvalidInputError("--step-adjustment", "is only for --model pip", args.step_adjustment)
+    runs = SWEEP_DEFAULT_RUNS[args.sweep] if args.runs is None else args.runs
+    if not 1 <= runs <= SWEEP_RUNS_MAX:
+        raise InvalidInputError("--runs", f"must be an integer in [1, {SWEEP_RUNS_MAX}]", runs)
+    if not 1 <= args.jobs <= MAX_JOBS:
+        raise InvalidInputError("--jobs", f"must be an integer in [1, {MAX_JOBS}]", args.jobs)
+    if not 0 <= args.seed <= SEED_MAX:
+        raise InvalidInputError("--seed", f"must be an integer in [0, {SEED_MAX}]", args.seed)
+    if args.scheduler is not None and args.backend != "dask":
+        raise InvalidInputError("--scheduler", "is only used with --backend dask", args.scheduler)
+    check_scheduler_address(args.scheduler)
+    if args.backend == "dask":
+        from dcm_drake.experiments.monte_carlo import dask_available
+
+        if not dask_available():
+            raise InvalidInputError("--backend", "dask needs the packages dask and distributed (pip install "
+                                    "'dcm_drake[cluster]')", "dask")
+    check_outputs(args)
+    from dcm_drake.experiments.sweeps import format_rates, run_sweep, sweep_scenarios, write_sweep
+
+    scenarios = sweep_scenarios(args.sweep, args.model, args.step_adjustment or "both")
+    where = "a LocalCluster" if args.backend == "dask" and args.scheduler is None else args.scheduler
+    out.note(f"sweep {args.sweep} on the {args.model}: {runs} run(s) per variant "
+             f"({', '.join(s.label for s in scenarios)}), seed {args.seed}, backend {args.backend}"
+             + (f" ({where})" if args.backend == "dask" else "") + f", {args.jobs} job(s) ...")
+
+    def progress(label, done, total, result):
+        p, o = result["params"], result["outcome"]
+        if o.get("end") == "error":
+            out.note(f"  {label} {done:>{len(str(total))}}/{total}: seed {result['seed']} raised: {o['error'][:300]}")
+            return
+        if "impulse_Ns" in p:
+            what = f"{p['impulse_Ns']:6.2f} N s at {p['direction_deg']:5.1f} deg, t {p['time_s']:.3f} s"
+        else:
+            what = (f"d_m {p['d_m']:+.3f}, CoM offset {1e3 * float(np.linalg.norm(p['com_offset_m'])):4.1f} mm"
+                    + (f", k_f {p['k_f']:.3f} 1/s ({p['k_f_ratio']:.2f} k_f,crit,stab)"
+                       if p.get("k_f") is not None else ", no lag"))
+        out.note(f"  {label} {done:>{len(str(total))}}/{total}: {what} -> "
+                 f"{'success' if o['success'] else 'failure'} ({result['cpu_s']:.1f} s CPU)")
+
+    sweep = run_sweep(args.sweep, args.model, runs, args.seed, backend=args.backend, jobs=args.jobs,
+                      scheduler=args.scheduler, scenarios=scenarios, progress=progress)
+    out.result(format_rates(sweep))
+    if args.out:
+        for path in write_sweep(sweep, args.out):
+            out.wrote(path)
+    out.print_written()
+    return EXIT_OK
