@@ -42,7 +42,7 @@ variant)::
       start_time: 0.5             # [s] standing before the initial transfer
       swing_clearance: 0.06
       swing_travel: [0.15, 0.80]
-      solver: osqp                # osqp | clarabel
+      solver: daqp                # daqp | osqp | clarabel | proxqp
       toe_off: false
       toe_off_knee_threshold: 0.35
     gains: {...}                  # every field of TaskGains (dcm_drake.core.force_mapping), > 0

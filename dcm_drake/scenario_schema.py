@@ -15,7 +15,7 @@ from dcm_drake.core.force_mapping import QpWeights, TaskGains
 
 
 GENERATOR_CHOICES = ("disc", "cds", "ht")
-SOLVER_CHOICES = ("osqp", "clarabel")
+SOLVER_CHOICES = ("daqp", "osqp", "clarabel", "proxqp")
 SIDES = ("left", "right")
 MU_MAX = 2.0
 MAX_STEPS = 1000
@@ -142,7 +142,7 @@ class Controller:
     start_time: float = 0.5
     swing_clearance: float = 0.06
     swing_travel: list[float] = field(default_factory=lambda: [0.15, 0.80])
-    solver: str = "osqp"
+    solver: str = "daqp"
     toe_off: bool = False
     toe_off_knee_threshold: float = 0.35
 

@@ -56,22 +56,51 @@ def test_static_standing_holds_the_robot(robot):
     total = r["f_left"] + r["f_right"]
     np.testing.assert_allclose(total, [0, 0, m * G], atol=0.01 * m * G)  # forces sum to m g
     assert r["f_left"][2] == pytest.approx(r["f_right"][2], rel=0.05)  # symmetric stance, even load
-    # The torques hold the robot: with these torques and forces the joint rows of the
-    # equations of motion give (near) zero acceleration at rest.
-    plant, model = robot["plant"], r["model"]
-    ctx = plant.CreateDefaultContext()
-    plant.SetPositions(ctx, robot["q0"])
+
+
+def test_solution_satisfies_every_row_of_the_equations_of_motion(robot):
+    """The torques come from the actuated rows and the floating-base rows are constraints:
+    with the solution's accelerations, torques and per-point contact forces (rebuilt from
+    the force variables and the friction pyramid edges, with Drake's point Jacobians), all
+    nv rows of M v_dot + C v - tau_g = B tau + sum_k J_k^T f_k hold."""
     from pydrake.multibody.tree import JacobianWrtVariable
+
+    m = robot["mass"]
+    plant, model, plan = robot["plant"], robot["model"], robot["plan"]
+    qp = ForceMappingQP(plant, model, plan.foot, tolerance=1e-9)
+    ctx = qp.CreateDefaultContext()
+    x = np.concatenate([robot["q0"], np.zeros(model.nv)])
+    for name, value in (("plant_state", x), ("force_external_desired", np.array([20.0, -10.0, m * G])),
+                        ("ecmp_desired", 0.5 * (plan.initial_left.position + plan.initial_right.position)),
+                        ("com_position", robot["com"]), ("swing_reference", None),
+                        ("support", SupportState(Phase.STANCE, 0, plan.initial_left, plan.initial_right, True, True,
+                                                 None, None, 0.0, np.inf))):
+        qp.GetInputPort(name).FixValue(ctx, value)
+    mats, sol, program, _ = qp.solve(ctx)
+    assert sol is not None
+    layout = program.layout
+    vdot, tau = sol[layout.vdot], mats.torques(sol)
+    pc = plant.CreateDefaultContext()
+    plant.SetPositionsAndVelocities(pc, x)
     world = plant.world_frame()
-    tau_contact = np.zeros(model.nv)
-    for foot, f in zip(model.feet, (r["f_left"], r["f_right"])):
-        J = plant.CalcJacobianTranslationalVelocity(ctx, JacobianWrtVariable.kV, foot.sole_frame, np.zeros(3),
-                                                    world, world)
-        tau_contact += J.T @ f
-    residual = model.B @ r["tau"] + plant.CalcGravityGeneralizedForces(ctx) + tau_contact
-    # Up to the sole torques (the per-point forces are not all at the sole origin), the
-    # gravity and contact loads are balanced by the joint torques.
-    assert np.abs(residual[6:]).max() < 0.1 * np.abs(model.B @ r["tau"]).max()
+    generalized_contact = np.zeros(model.nv)
+    edges = friction_pyramid([0.0, 0.0, 1.0], qp.mu, 4, tangent=[1.0, 0.0, 0.0])  # sole frame
+    for i, foot in enumerate(model.feet):
+        rho = sol[layout.rho(i)].reshape(len(foot.contact_points), len(edges))
+        R = foot.sole_frame.CalcPoseInWorld(pc).rotation().matrix()
+        for point, weights in zip(foot.contact_points, rho):
+            J = plant.CalcJacobianTranslationalVelocity(pc, JacobianWrtVariable.kV, foot.sole_frame, point, world,
+                                                        world)
+            generalized_contact += J.T @ (R @ (weights @ edges))
+    lhs = plant.CalcMassMatrix(pc) @ vdot + plant.CalcBiasTerm(pc) - plant.CalcGravityGeneralizedForces(pc)
+    residual = lhs - model.B @ tau - generalized_contact
+    scale = np.abs(plant.CalcGravityGeneralizedForces(pc)).max()  # m g on the vertical base row
+    assert np.abs(residual).max() < 1e-6 * scale
+    # Newton: the CoM acceleration of the solution is (sum of the contact forces) / m - g.
+    f_total = sum(rows @ sol[layout.rho(i)] for i, rows in mats.Q_feet.items())
+    J_com = plant.CalcJacobianCenterOfMassTranslationalVelocity(pc, JacobianWrtVariable.kV, world, world)
+    np.testing.assert_allclose(J_com @ vdot, f_total / m + [0.0, 0.0, -G], atol=1e-6)
+    np.testing.assert_allclose(f_total, [20.0, -10.0, m * G], atol=0.05)  # eq. (54) met when feasible
 
 
 def test_known_external_force_is_met_when_feasible(robot):

@@ -77,7 +77,7 @@ def test_both_give_finite_torques_standing(robot):
 
 
 def test_tsid_single_support_loads_the_stance_foot(robot):
-    from dcm_drake.core.force_mapping import SwingTask, yaw_rotation
+    from dcm_drake.core.force_mapping import SwingTask
     from dcm_drake.experiments.peers.tsid_qp import TsidReferences
 
     t, m = robot["tsid"], robot["mass"]
@@ -85,7 +85,7 @@ def test_tsid_single_support_loads_the_stance_foot(robot):
     ctx = plant.CreateDefaultContext()
     plant.SetPositions(ctx, robot["x0"][:model.nq])
     p_right = model.feet[1].sole_frame.CalcPoseInWorld(ctx).translation()
-    swing = SwingTask(1, p_right + [0.0, 0.0, 0.02], np.zeros(3), np.zeros(3), yaw_rotation(0.0), np.zeros(3),
+    swing = SwingTask(1, p_right + [0.0, 0.0, 0.02], np.zeros(3), np.zeros(3), np.eye(3), np.zeros(3),
                       np.zeros(3))
     refs = TsidReferences((0,), np.array([0.0, 0.0, m * G]), None, swing)
     form, q, v = t.prepare(refs, robot["x0"])

@@ -76,9 +76,9 @@ class Recorder:
             t = round(t + self.period, 9)
             self.sim.AdvanceTo(t)
             s = self.sm.get_walking_state(sm_ctx)
-            # Drake applies the update of the tick at t when it steps past t: the state
-            # read now is the one the tick at t - period produced.
-            rows.append((round(t - self.period, 9), s.phase, s.step, s.window))
+            # The machine's state at t includes the transition of the tick at t (the
+            # update that stores it runs when the simulator steps past t).
+            rows.append((t, s.phase, s.step, s.window))
         return rows
 
 
@@ -185,9 +185,9 @@ def test_generator_cache_recomputes_only_at_phase_changes():
     sim = Simulator(w.diagram)
     w.plant.set_com(w.plant.GetMyMutableContextFromRoot(sim.get_mutable_context()), initial_com(plan, 0.8))
     sim.AdvanceTo(5.0)
-    # Drake's cache: the step's reference is computed when the state machine's state
-    # changes (IT, SS_k, DS_k: the window of step k), never on the ticks in between.
-    assert calls == [1, 1, 1, 2, 2, 3, 3, 4, 4]
+    # The step's reference is computed once per preview window (at the step's first phase:
+    # IT or SS_k; DS_k keeps the window), never on the ticks in between.
+    assert calls == [1, 2, 3, 4]
 
 
 @pytest.mark.parametrize("gen", ["disc", "cds", "ht"])

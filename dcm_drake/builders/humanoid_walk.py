@@ -62,7 +62,7 @@ class WalkSettings:
     swing_travel: tuple[float, float] = (0.15, 0.80)  # fractions of the swing that carry the foot forward
     weights: QpWeights = field(default_factory=QpWeights)
     gains: TaskGains = field(default_factory=TaskGains)
-    solver: str = "osqp"
+    solver: str = "daqp"  # the force QP's backend: daqp | osqp | clarabel | proxqp (systems/qp_solvers.py)
     log_period: float = 1e-3
     toe_off: bool = False  # the rear foot may rotate about its toe edge in double support (IV-B)
     toe_off_knee_threshold: float = 0.35  # [rad] toe-off also starts when the rear knee is this straight
@@ -218,10 +218,10 @@ def build_humanoid_walk(plan: FootstepPlan, robot: RobotConfig | None = None,
 
     source = builder.AddNamedSystem("footstep_source", FootstepSource(plan, s.control_period,
                                                                       accept_adjustments=False))
-    # The state machine ticks 1 us after the plant and the QP, so that Drake does not
-    # rewrite its state (and recompute everything that depends on it) every tick.
+    # Every controller system ticks with the plant: one simulator step per control tick
+    # (the state machine's outputs show the tick's transition; see WalkingStateMachine).
     sm = builder.AddNamedSystem("walking_state_machine", WalkingStateMachine(
-        plan, s.control_period, s.n_preview, s.start_time, event_offset=1e-3 * s.control_period))
+        plan, s.control_period, s.n_preview, s.start_time))
     gen = builder.AddNamedSystem("dcm_trajectory_generator", DcmTrajectoryGenerator(s.generator, dz, s.g))
     check_generator_for_plan(gen.generator, plan)
     estimator = builder.AddNamedSystem("centroidal_state_estimator",
@@ -230,7 +230,7 @@ def build_humanoid_walk(plan: FootstepPlan, robot: RobotConfig | None = None,
     controller = builder.AddNamedSystem("dcm_controller", DcmController(s.k_xi, dz, mass_hat, s.g))
     swing = builder.AddNamedSystem("swing_foot_trajectory", SwingFootTrajectory(
         control_plant, control_model, s.swing_clearance, s.swing_travel, terrain, plan.foot.length,
-        s.control_period, event_offset=2e-3 * s.control_period))
+        s.control_period))
     qp = builder.AddNamedSystem("force_mapping_qp", ForceMappingQP(
         control_plant, control_model, plan.foot, period=s.control_period, weights=s.weights, gains=s.gains,
         mu=s.mu, solver=s.solver))

@@ -1,14 +1,22 @@
 """The force-mapping QP of Section VII, eq. (53), as numbers: pure numpy.
 
-Decision variables ``x = [v_dot (nv), tau (nu), rho (n_rho)]``: generalized
-accelerations, joint torques and contact force magnitudes on friction-pyramid edges
-at the sole points (``W_c = Q rho``).
+Decision variables ``x = [v_dot (nv), rho (n_rho)]``: generalized accelerations and
+contact force magnitudes on friction-pyramid edges at the sole points (``W_c = Q rho``).
+The joint torques are not variables: the equations of motion
 
-Constraints::
+    M v_dot + C v - tau_g = B tau + sum_feet J_f^T Q_f rho_f
 
-    M v_dot + C v - tau_g = B tau + sum_feet J_f^T Q_f rho_f     (equations of motion)
-    J_f v_dot + Jdot_f v = -K_c V_f        for every foot in contact (6-D, eq. 53)
-    0 <= rho <= rho_max (0 for feet not in contact),  |tau| <= tau_max
+split into the rows of the unactuated velocities (the floating base: constraints on
+``x``) and one row per actuator, which gives its torque as an affine function of ``x``,
+``tau = T x + t0`` (``B`` selects one velocity per actuator). This is the same problem
+as with ``tau`` among the variables (eliminated, not approximated; the inverse-dynamics
+QPs of TSID and of Drake's humanoid examples are written this way), with 6 instead of
+nv equality rows and nu fewer variables. Constraints::
+
+    (M v_dot - G rho)_u = -(C v - tau_g)_u     floating-base rows of the equations of motion
+    J_f v_dot + Jdot_f v = -K_c V_f            for every foot in contact (6-D, eq. 53)
+    -tau_max <= T x + t0 <= tau_max            torque limits
+    0 <= rho <= rho_max
 
 Costs (weighted least squares, the weights in :class:`QpWeights`)::
 
@@ -150,26 +158,33 @@ class QpInput:
 
 
 def rotation_error(R_desired: np.ndarray, R: np.ndarray) -> np.ndarray:
-    """Rotation vector (axis * angle, world frame) of ``R_desired R^T``."""
+    """Rotation vector (axis * angle, world frame, angle in [0, pi]) of ``R_desired R^T``.
+
+    Accurate over the whole range: near 0 from the skew part, near pi (where the skew
+    part vanishes) from the symmetric part, whose largest column is the axis."""
     E = R_desired @ R.T
-    c = max(-1.0, min(1.0, 0.5 * (np.trace(E) - 1.0)))
-    angle = math.acos(c)
     w = np.array([E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1]])
-    s = math.sin(angle)
-    if s < 1e-9:
-        return 0.5 * w  # small angle (angle ~ pi does not occur for these tasks)
-    return w * (angle / (2.0 * s))
-
-
-def yaw_rotation(yaw: float) -> np.ndarray:
-    c, s = math.cos(yaw), math.sin(yaw)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    c = max(-1.0, min(1.0, 0.5 * (E[0, 0] + E[1, 1] + E[2, 2] - 1.0)))
+    s = 0.5 * math.sqrt(w @ w)  # sin(angle) >= 0
+    angle = math.atan2(s, c)
+    if angle < 1e-6:
+        return 0.5 * w  # angle * axis = w / (2 sinc): first order
+    if angle < math.pi - 1e-3:
+        return w * (angle / (2.0 * s))
+    # Near pi: E + E^T = 2 cos I + 2 (1 - cos) a a^T.
+    S = 0.5 * (E + E.T) - c * np.eye(3)
+    k = int(np.argmax(np.diag(S)))
+    axis = S[:, k] / math.sqrt(max(S[k, k], 1e-300))
+    axis /= np.linalg.norm(axis)
+    if axis @ w < 0.0:  # the sign the skew part still carries
+        axis = -axis
+    return angle * axis
 
 
 @dataclass(frozen=True)
 class QpLayout:
-    """Sizes and slices of the decision vector for one contact set: only the feet in
-    contact (``contact_feet``, indices into the feet) carry force variables."""
+    """Sizes and slices of the decision vector ``[v_dot, rho]`` for one contact set: only
+    the feet in contact (``contact_feet``, indices into the feet) carry force variables."""
 
     nv: int
     nu: int
@@ -182,19 +197,15 @@ class QpLayout:
 
     @property
     def n(self) -> int:
-        return self.nv + self.nu + self.n_rho
+        return self.nv + self.n_rho
 
     @property
     def vdot(self) -> slice:
         return slice(0, self.nv)
 
-    @property
-    def tau(self) -> slice:
-        return slice(self.nv, self.nv + self.nu)
-
     def rho(self, foot: int | None = None) -> slice:
         """The force variables of ``foot`` (which must be in contact), or all of them."""
-        start = self.nv + self.nu
+        start = self.nv
         if foot is None:
             return slice(start, self.n)
         for i in self.contact_feet:
@@ -206,24 +217,35 @@ class QpLayout:
 
 @dataclass
 class QpMatrices:
-    """``A_eom x = b_eom``, ``A_contact x = b_contact`` (6 rows per foot in contact),
-    ``lb <= x[nv:] <= ub`` (torques and forces; accelerations are free), cost
+    """``A_eq x = b_eq`` (the unactuated rows of the equations of motion, then 6 rows per
+    foot in contact), torques ``tau = T x + t0`` with ``tau_lower <= tau <= tau_upper``
+    (so ``tau_lower - t0 <= T x <= tau_upper - t0``), ``lb <= rho <= ub``, cost
     ``0.5 x^T H x + g^T x`` (as Drake's QuadraticCost)."""
 
-    A_eom: np.ndarray
-    b_eom: np.ndarray
-    A_contact: np.ndarray
-    b_contact: np.ndarray
+    A_eq: np.ndarray
+    b_eq: np.ndarray
+    T: np.ndarray
+    t0: np.ndarray
+    tau_lower: np.ndarray
+    tau_upper: np.ndarray
     lb: np.ndarray
     ub: np.ndarray
     H: np.ndarray
     g: np.ndarray
     Q_feet: dict[int, np.ndarray] = field(default_factory=dict)  # force rows (3 x n_rho_f) per foot in contact
 
+    @property
+    def n_eom(self) -> int:
+        """Rows of ``A_eq`` that are equations of motion (the rest are contact rows)."""
+        return self.A_eq.shape[0] - 6 * len(self.Q_feet)
+
+    def torques(self, x: np.ndarray) -> np.ndarray:
+        return self.T @ x + self.t0
+
 
 @dataclass(frozen=True)
 class QpLimits:
-    B: np.ndarray  # (nv, nu)
+    B: np.ndarray  # (nv, nu): one 1 per column (actuator k drives velocity actuated_v[k])
     torque_limits: np.ndarray  # (nu,)
     rho_max: float
     mu: float
@@ -231,33 +253,53 @@ class QpLimits:
     posture_q_nominal: np.ndarray
     posture_is_leg: np.ndarray  # bool per posture joint
 
+    @property
+    def actuated_v(self) -> np.ndarray:
+        """The velocity index each actuator drives (``B[actuated_v[k], k] = 1``)."""
+        return np.argmax(self.B, axis=0)
+
+    @property
+    def unactuated_v(self) -> np.ndarray:
+        return np.flatnonzero(~self.B.any(axis=1))
+
+    def check(self) -> None:
+        B = np.asarray(self.B)
+        nv, nu = B.shape
+        ok = np.isin(B, (0.0, 1.0)).all() and (B.sum(axis=0) == 1).all() and (B.sum(axis=1) <= 1).all()
+        if not ok:
+            raise InvalidInputError("QpLimits.B", "must select one velocity per actuator and drive each velocity "
+                                    "by at most one actuator", B.tolist())
+        if nv - nu < 6:
+            raise InvalidInputError("QpLimits.B", "leaves fewer than 6 unactuated velocities: a floating base has 6",
+                                    nv - nu)
+
 
 @dataclass(frozen=True)
 class QpTemplate:
     """The parts of the QP that do not change from tick to tick, for one layout
     (:func:`make_template`)."""
 
-    A_eom: np.ndarray  # actuation block filled in
-    lb: np.ndarray
+    actuated_v: np.ndarray
+    unactuated_v: np.ndarray
+    lb: np.ndarray  # rho bounds
     ub: np.ndarray
     H: np.ndarray  # regularization and posture weights on the diagonal
     posture_weights: np.ndarray
 
 
 def make_template(layout: QpLayout, limits: QpLimits, weights: QpWeights) -> QpTemplate:
-    """The actuation block of the equations of motion, the bounds, and the regularization
+    """The row split of the equations of motion, the force bounds, and the regularization
     and posture weights (a diagonal of the Hessian) of ``layout``."""
-    nv, nu, n = layout.nv, layout.nu, layout.n
-    A_eom = np.zeros((nv, n))
-    A_eom[:, layout.tau] = -limits.B
-    lb = np.concatenate([-limits.torque_limits, np.zeros(layout.n_rho)])
-    ub = np.concatenate([limits.torque_limits, np.full(layout.n_rho, limits.rho_max)])
-    diag = np.concatenate([np.full(nv, weights.vdot), np.full(nu, weights.tau), np.full(layout.n_rho, weights.rho)])
+    limits.check()
+    nv = layout.nv
+    lb = np.zeros(layout.n_rho)
+    ub = np.full(layout.n_rho, limits.rho_max)
+    diag = np.concatenate([np.full(nv, weights.vdot), np.full(layout.n_rho, weights.rho)])
     w_post = np.where(limits.posture_is_leg, weights.posture_legs, weights.posture)
     diag[limits.posture_v_indices] += w_post
-    for a in (A_eom, lb, ub):
+    for a in (lb, ub):
         a.flags.writeable = False
-    return QpTemplate(A_eom, lb, ub, np.diag(2.0 * diag), w_post)
+    return QpTemplate(limits.actuated_v, limits.unactuated_v, lb, ub, np.diag(2.0 * diag), w_post)
 
 
 def assemble(data: QpInput, layout: QpLayout, limits: QpLimits, weights: QpWeights,
@@ -266,12 +308,13 @@ def assemble(data: QpInput, layout: QpLayout, limits: QpLimits, weights: QpWeigh
     ``template``: :func:`make_template` of the same layout, limits and weights, if known."""
     nv, n = layout.nv, layout.n
     tpl = make_template(layout, limits, weights) if template is None else template
-    A_eom = tpl.A_eom.copy()
-    A_eom[:, layout.vdot] = data.M
-    b_eom = -data.bias
     n_contact = len(layout.contact_feet)
+    # [M, -G]: the equations of motion's map from x to the generalized forces of the
+    # actuators (G = sum_f J_f^T Q_f: the contact forces in generalized coordinates).
+    D = np.empty((nv, n))
+    D[:, :nv] = data.M
     A_contact = np.zeros((6 * n_contact, n))
-    b_contact = np.zeros(6 * n_contact)
+    b_contact = np.empty(6 * n_contact)
     lb, ub = tpl.lb, tpl.ub
     H = tpl.H.copy()
     g = np.zeros(n)
@@ -283,17 +326,23 @@ def assemble(data: QpInput, layout: QpLayout, limits: QpLimits, weights: QpWeigh
         if foot.toe_off:
             torque_W, force_W, toe_columns = _toe_off_basis(foot)
             ub = ub.copy()
-            ub[layout.nu + sl.start - layout.tau.stop + np.flatnonzero(~toe_columns)] = 0.0  # heel unloaded
+            ub[sl.start - nv + np.flatnonzero(~toe_columns)] = 0.0  # heel unloaded
             A_contact[rows, :nv], b_contact[rows] = _toe_contact_rows(foot, gains.contact_kd)
+            D[:, sl] = -(foot.J.T @ np.vstack([torque_W, force_W]))
         else:
-            wrench = foot.rotation @ foot.wrench_basis.reshape(2, 3, -1)  # torque about the sole origin; force
-            torque_W, force_W = wrench[0], wrench[1]
+            R = foot.rotation
+            Qs = foot.wrench_basis
+            torque_W, force_W = R @ Qs[:3], R @ Qs[3:]
             A_contact[rows, :nv] = foot.J
             b_contact[rows] = -foot.Jdot_v - gains.contact_kd * foot.velocity
-        A_eom[:, sl] = -(foot.J.T @ np.vstack([torque_W, force_W]))
+            D[:, sl] = -(foot.J[:3].T @ torque_W + foot.J[3:].T @ force_W)
         force_rows[i] = force_W
         moment_rows.append(torque_W + skew(foot.position - data.com) @ force_W)  # about the CoM
         normal_rows.append(force_W[2])  # vertical component
+    u, a = tpl.unactuated_v, tpl.actuated_v
+    A_eq = np.vstack([D[u], A_contact])
+    b_eq = np.concatenate([-data.bias[u], b_contact])
+    T, t0 = D[a], data.bias[a]
     # Force-level tasks on rho, stacked: eq. (54) (the sum of the contact forces against
     # F_ext,d of (34)), the centroidal angular momentum damping through the contact
     # moments about the CoM, the load share between two supporting feet.
@@ -329,7 +378,11 @@ def assemble(data: QpInput, layout: QpLayout, limits: QpLimits, weights: QpWeigh
     # Posture (its weights are on the template's diagonal).
     target = gains.posture_kp * (limits.posture_q_nominal - data.q_posture) - gains.posture_kd * data.v_posture
     g[limits.posture_v_indices] -= 2.0 * tpl.posture_weights * target
-    return QpMatrices(A_eom, b_eom, A_contact, b_contact, lb, ub, H, g, force_rows)
+    # Torque regularization, w ||T x + t0||^2 (the torques are affine in x).
+    if weights.tau > 0.0:
+        H += (2.0 * weights.tau) * (T.T @ T)
+        g += (2.0 * weights.tau) * (T.T @ t0)
+    return QpMatrices(A_eq, b_eq, T, t0, -limits.torque_limits, limits.torque_limits, lb, ub, H, g, force_rows)
 
 
 def _toe_off_basis(foot: FootState):

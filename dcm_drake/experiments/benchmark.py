@@ -58,7 +58,7 @@ def zmp_reference(plan, delta_z_vrp: float):
 
 
 def bench_dcm_reference(n_steps: int = 100, repeats: int = 30) -> dict:
-    """Issue 2: plan + generator build and per-tick query for a ``n_steps`` straight walk,
+    """The DCM reference: plan + generator build and per-tick query for a ``n_steps`` straight walk,
     next to ``pydrake.planning.ZmpPlanner`` on the same footsteps and timing."""
     from pydrake.planning import ZmpPlanner
 
@@ -120,7 +120,7 @@ def format_dcm_reference(r: dict) -> str:
 
 
 def bench_systems(sim_time: float = 8.0, repeats: int = 3) -> dict:
-    """Issue 3: per-tick cost (1 kHz, ``Simulator``) of the walking state machine, the DCM
+    """Per-tick cost (1 kHz, ``Simulator``) of the walking state machine, the DCM
     trajectory generator and the DCM controller, alone and together, and the real-time
     factor of the reduced closed loop (point mass, Fig. 9 plan, each generator).
 
@@ -211,7 +211,7 @@ def format_systems(r: dict) -> str:
 
 
 def bench_walk(n_steps: int = 10, profile_seconds: float = 2.0, stairs: bool = True) -> dict:
-    """Issue 5: the default walk (10 x 0.3 m, CDS) at 1 kHz: the QP's time per tick (the
+    """The humanoid: the default walk (10 x 0.3 m, CDS) at 1 kHz: the QP's time per tick (the
     whole update: dynamics from the plant, assembly, solve; and the solver call alone),
     median and p99, the controller's total per tick, the closed-loop real-time factor; and
     where the time goes (a cProfile of a further ``profile_seconds`` of walking). With
@@ -233,7 +233,7 @@ def bench_walk(n_steps: int = 10, profile_seconds: float = 2.0, stairs: bool = T
     out = {"steps": n_steps, "fell": result.summary["fell"], "real_time_factor": result.summary["real_time_factor"],
            "qp_update_ms_median": float(np.median(update_ms)), "qp_update_ms_p99": float(np.percentile(update_ms, 99)),
            "qp_solver_ms_median": float(np.median(solver_ms)), "qp_solver_ms_p99": float(np.percentile(solver_ms, 99)),
-           "simulated_s": float(t[-1])}
+           "simulated_s": float(t[-1]), "qp_solver": WalkSettings().solver}
     # Where the time goes: profile a stretch of walking (CPU time).
     walk = build_humanoid_walk(plan, settings=WalkSettings())
     sim = Simulator(walk.diagram)
@@ -305,11 +305,12 @@ def format_walk(r: dict) -> str:
     lines = [f"Humanoid default walk ({r['steps']} x 0.3 m, CDS, QP at 1 kHz, SAP 1 ms), {r['simulated_s']:.1f} s simulated",
              f"  QP update per tick (dynamics + assembly + solve): median {r['qp_update_ms_median']:.3f} ms, "
              f"p99 {r['qp_update_ms_p99']:.3f} ms",
-             f"  of which the OSQP solve call:                    median {r['qp_solver_ms_median']:.3f} ms, "
-             f"p99 {r['qp_solver_ms_p99']:.3f} ms   (goal: QP median <= 0.5 ms)",
+             f"  of which the solver call ({r.get('qp_solver', 'osqp')}):           median {r['qp_solver_ms_median']:.3f} ms, "
+             f"p99 {r['qp_solver_ms_p99']:.3f} ms",
              f"  closed loop per simulated ms: {r['closed_loop_ms_per_tick']:.3f} ms wall = plant (SAP) "
              f"{r['plant_ms_per_step']:.3f} ms + controller {r['controller_total_ms_per_tick']:.3f} ms",
-             f"  real-time factor {r['real_time_factor']:.2f}   (goal >= 1.0)"
+             f"  controller / plant: {r['controller_total_ms_per_tick'] / r['plant_ms_per_step']:.2f}   (goal <= 1.5)",
+             f"  real-time factor {r['real_time_factor']:.2f}"
              + (f"; Fig. 17 stairs (ht): {r['stairs_real_time_factor']:.2f}" if "stairs_real_time_factor" in r else ""),
              f"  where the time goes (cProfile, CPU {r['profile']['cpu_ms_per_tick_profiled']:.2f} ms per tick "
              "with profiling overhead):"]
@@ -319,7 +320,7 @@ def format_walk(r: dict) -> str:
 
 
 def bench_qp_vs_tsid() -> dict:
-    """Issue 7: the force QP vs TSID on the same robot states (the ``peers`` extra)."""
+    """The force QP vs TSID on the same robot states (the ``peers`` extra)."""
     from dcm_drake.experiments.peers.bench_qp import bench_qp_vs_tsid as run
     from dcm_drake.experiments.peers.tsid_qp import INSTALL_HINT, tsid_available
 

@@ -2,7 +2,8 @@
 
 :func:`run_walk` is the one entry point (the demo scripts, the CLI, the tests and
 the sweeps call it). It validates everything before the simulation starts, stops a
-run early when the robot falls (a Drake ``Simulator`` monitor), and returns a
+run early when the robot falls (:class:`FallMonitor`, checked every ``FALL_CHECK_PERIOD`` of
+simulated time between ``AdvanceTo`` calls: no Python call per simulator step), and returns a
 :class:`WalkResult` whose ``summary`` has the keys of ``walk_summary.json``.
 """
 
@@ -41,14 +42,20 @@ class WalkResult:
     extra: dict = field(default_factory=dict)
 
 
+FALL_CHECK_PERIOD = 0.01
+"""[s] How often a run checks for a fall (a fall is reported at most this late)."""
+
+
 def plan_duration(plan: FootstepPlan, settings: WalkSettings) -> float:
     """Time from t = 0 until the last double support ends."""
     return (settings.start_time + plan.t_initial_transfer + sum(plan.step_durations))
 
 
 class FallMonitor:
-    """A ``Simulator`` monitor: ends the run when the pelvis drops below half its standing
-    height, a body other than the feet touches the ground, or the state is not finite."""
+    """Ends the run when the pelvis drops below half its standing height, a body other than
+    the feet touches the ground, or the state is not finite (a callable of the root context
+    with a ``Simulator`` monitor's signature; :func:`run_walk` calls it every
+    ``FALL_CHECK_PERIOD``)."""
 
     def __init__(self, walk: HumanoidWalk):
         self.walk = walk
@@ -101,6 +108,8 @@ def run_walk(plan: FootstepPlan, settings: WalkSettings = WalkSettings(), *, rob
     ``record``: write a self-contained Meshcat HTML recording there (needs ``meshcat``
     or creates one). ``progress``: print simulated time and real-time factor (default:
     when stdout is a terminal). ``pushes``: :class:`dcm_drake.systems.pushes.Push` s.
+    ``before_simulation(walk, simulator)`` runs before ``Initialize``; a ``Simulator``
+    monitor it sets runs at every step (the fall check runs every ``FALL_CHECK_PERIOD``).
     """
     t_end = plan_duration(plan, settings) + settle if duration is None else float(duration)
     require_positive("duration", t_end)
@@ -116,14 +125,13 @@ def run_walk(plan: FootstepPlan, settings: WalkSettings = WalkSettings(), *, rob
     root = simulator.get_mutable_context()
     walk.set_initial_state(root)
     monitor = FallMonitor(walk)
-    simulator.set_monitor(monitor)
     if before_simulation is not None:
         before_simulation(walk, simulator)
     if record is not None:
         meshcat.StartRecording(set_visualizations_while_recording=False)
     simulator.Initialize()
     wall0 = time.perf_counter()
-    advance(simulator, t_end, show=progress)
+    advance(simulator, t_end, show=progress, checks=(monitor,), check_period=FALL_CHECK_PERIOD)
     wall = time.perf_counter() - wall0
     if record is not None:
         meshcat.StopRecording()

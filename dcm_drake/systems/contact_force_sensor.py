@@ -16,9 +16,10 @@ class ContactForceSensor(LeafSystem):
 
     def __init__(self, plant, model):
         super().__init__()
-        self._left = model.left_foot.body.index()
-        self._right = model.right_foot.body.index()
-        self._robot = set(plant.GetBodyIndices(model.instance))
+        # Plain ints: comparing Drake's BodyIndex objects costs a Python call each.
+        self._left = int(model.left_foot.body.index())
+        self._right = int(model.right_foot.body.index())
+        self._robot = {int(i) for i in plant.GetBodyIndices(model.instance)}
         self._results = self.DeclareAbstractInputPort("contact_results", AbstractValue.Make(ContactResults()))
         self._sums = self.DeclareCacheEntry(
             "contact_sums", ValueProducer(allocate=lambda: AbstractValue.Make(np.zeros(7)), calc=self._calc_sums),
@@ -34,9 +35,8 @@ class ContactForceSensor(LeafSystem):
         left, right, robot = self._left, self._right, self._robot
         for i in range(results.num_point_pair_contacts()):
             info = results.point_pair_contact_info(i)
-            a, b = info.bodyA_index(), info.bodyB_index()
             force = info.contact_force()  # on body B, from body A
-            for index, sign in ((b, 1.0), (a, -1.0)):
+            for index, sign in ((int(info.bodyB_index()), 1.0), (int(info.bodyA_index()), -1.0)):
                 if index == left:
                     out[:3] += sign * force
                 elif index == right:

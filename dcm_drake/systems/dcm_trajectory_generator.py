@@ -11,7 +11,7 @@ from dcm_drake.core.dcm_spline import DcmSpline
 from dcm_drake.core.generators import make_generator
 from dcm_drake.core.preview import PreviewWindow
 from dcm_drake.core.walking_phases import Phase
-from dcm_drake.systems.walking_state_machine import SupportState
+from dcm_drake.systems.walking_state_machine import SupportState, same_window
 
 
 class DcmTrajectoryGenerator(LeafSystem):
@@ -25,7 +25,9 @@ class DcmTrajectoryGenerator(LeafSystem):
     The step's reference points are computed once per window (at each SS start) in a
     Drake cache entry that depends only on ``previewed_steps``; the initial transfer's
     cubic in one that also depends on ``support`` (where the feet are); each tick
-    evaluates the current phase's spline at ``time_in_phase``. In a stance the DCM
+    evaluates the current phase's spline at ``time_in_phase``. The state machine's state is
+    rewritten at every tick (it ticks with the plant), so both entries keep their value
+    while their inputs are the same window and rest point (compared by value). In a stance the DCM
     rests ``delta_z_vrp`` above the midpoint of the feet.
     """
 
@@ -69,26 +71,33 @@ class DcmTrajectoryGenerator(LeafSystem):
     def _calc_step(self, context, value):
         """(single support, double support) splines of the window's step (Section IV-C)."""
         window: PreviewWindow | None = self._window.Eval(context)
+        previous = value.get_value()
         if window is None:
             value.set_value(None)
             return
+        if previous is not None and same_window(previous[3], window):
+            return
         refs = self.generator.step_reference(window)
-        value.set_value((refs, refs.single_support(0), refs.double_support(0)))
+        value.set_value((refs, refs.single_support(0), refs.double_support(0), window))
 
     def _calc_transfer(self, context, value):
         window: PreviewWindow | None = self._window.Eval(context)
-        step = self._step.Eval(context)
         if window is None or not window.t_initial_transfer > 0.0:
             value.set_value(None)
             return
-        value.set_value(self.generator.initial_transfer(step[0], self._rest_point(context),
-                                                        window.t_initial_transfer))
+        step = self._step.Eval(context)
+        rest = self._rest_point(context)
+        previous = value.get_value()
+        if previous is not None and previous[1] is step and np.array_equal(previous[2], rest):
+            return
+        value.set_value((self.generator.initial_transfer(step[0], rest, window.t_initial_transfer), step, rest))
 
     def _spline(self, context, phase: Phase) -> DcmSpline | None:
         if phase is Phase.STANCE:
             return None
         if phase is Phase.INITIAL_TRANSFER:
-            return self._transfer.Eval(context)
+            transfer = self._transfer.Eval(context)
+            return None if transfer is None else transfer[0]
         step = self._step.Eval(context)
         return step[1] if phase is Phase.SINGLE_SUPPORT else step[2]
 

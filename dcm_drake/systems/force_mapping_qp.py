@@ -1,12 +1,16 @@
 """The force-mapping whole-body QP (Section VII, eq. 53) as a Drake system.
 
-The ``MathematicalProgram`` is built once; every control tick a periodic discrete
-update gathers the dynamics and kinematics from the controller's plant model, updates
-the constraint and cost coefficients (:mod:`dcm_drake.core.force_mapping` assembles
-the numbers) and solves it. The torques are discrete state, so the actuation output
-is zero-order held between ticks (no direct feedthrough). A tick whose solve fails
-does not stop the simulation: the previous torques are applied with joint damping,
-and the failure is counted in the ``qp_status`` output.
+The ``MathematicalProgram`` (one per contact set) is built once; every control tick a
+periodic discrete update gathers the dynamics and kinematics from the controller's
+plant model, updates the constraint and cost coefficients
+(:mod:`dcm_drake.core.force_mapping` assembles the numbers: accelerations and contact
+forces are the variables, the torques follow from the actuated rows of the equations of
+motion) and solves it with the chosen backend (:mod:`dcm_drake.systems.qp_solvers`:
+ProxQP with a persistent, warm-started workspace by default; Drake's OSQP or Clarabel).
+The torques are discrete state, so the actuation output is zero-order held between
+ticks (no direct feedthrough). A tick whose solve fails does not stop the simulation:
+the previous torques are applied with joint damping, and the failure is counted in the
+``qp_status`` output.
 """
 
 from __future__ import annotations
@@ -16,18 +20,20 @@ import time
 
 import numpy as np
 from pydrake.common.value import AbstractValue
+from pydrake.math import RotationMatrix
 from pydrake.multibody.tree import JacobianWrtVariable
-from pydrake.solvers import ClarabelSolver, MathematicalProgram, MathematicalProgramResult, OsqpSolver, SolverOptions
+from pydrake.solvers import MathematicalProgram
 from pydrake.systems.framework import EventStatus, LeafSystem
 
 from dcm_drake.core.contact_wrenches import load_share, sole_wrench_basis
 from dcm_drake.core.footstep_plan import FootGeometry, Side
-from dcm_drake.core.force_mapping import (FootState, OrientationTask, QpInput, QpLayout, QpLimits, QpWeights,
-                                          SwingTask, TaskGains, assemble, make_template, yaw_rotation)
+from dcm_drake.core.force_mapping import (FootState, OrientationTask, QpInput, QpLayout, QpLimits, QpMatrices,
+                                          QpWeights, SwingTask, TaskGains, assemble, make_template)
 from dcm_drake.core.walking_phases import Phase
 from dcm_drake.errors import InvalidInputError, require_positive
+from dcm_drake.systems.qp_solvers import BACKENDS, DEFAULT_BACKEND, make_backend
 
-SOLVERS = {"osqp": OsqpSolver, "clarabel": ClarabelSolver}
+SOLVERS = BACKENDS
 STATUS_SIZE = 4  # failures so far, last update time [ms], last tick solved (1) or fell back (0),
 # time of the last MathematicalProgram Solve call alone [ms]
 
@@ -45,11 +51,12 @@ class ForceMappingQP(LeafSystem):
 
     def __init__(self, plant, model, foot: FootGeometry, *, period: float = 1e-3,
                  weights: QpWeights = QpWeights(), gains: TaskGains = TaskGains(), mu: float | None = None,
-                 n_edges: int = 4, solver: str = "osqp", fallback_damping: float = 5.0):
+                 n_edges: int = 4, solver: str = DEFAULT_BACKEND, fallback_damping: float = 5.0,
+                 tolerance: float | None = None):
         super().__init__()
         require_positive("ForceMappingQP.period", period)
         if solver not in SOLVERS:
-            raise InvalidInputError("ForceMappingQP.solver", f"must be one of {sorted(SOLVERS)}", solver)
+            raise InvalidInputError("ForceMappingQP.solver", f"must be one of {list(SOLVERS)}", solver)
         self._plant = plant
         self._model = model
         self._context = plant.CreateDefaultContext()
@@ -75,18 +82,11 @@ class ForceMappingQP(LeafSystem):
         self._actuated_v = np.asarray(model.actuated_v_indices)
         # One program per contact set (both feet, left only, right only), each built
         # once; every tick updates the coefficients of the one that matches the support.
-        self._programs = {contact: _Program(QpLayout(nv, nu, rho_per_foot, contact), self.limits, weights)
-                          for contact in ((0, 1), (0,), (1,))}
-        self._solver = SOLVERS[solver]()
+        # Each with its own solver workspace (warm-started from its own last solution).
         self.solver_name = solver
-        self._options = SolverOptions()
-        if solver == "osqp":
-            # No Ruiz scaling: on this problem it converges in 50 instead of 125 iterations
-            # to an equally optimal point (measured, diagrams/benchmark.py --only qp).
-            for key, value in (("eps_abs", 1e-3), ("eps_rel", 1e-3), ("max_iter", 4000), ("polishing", 0),
-                               ("scaling", 0), ("verbose", 0)):
-                self._options.SetOption(OsqpSolver.id(), key, value)
-        self._result = MathematicalProgramResult()
+        self._programs = {contact: _Program(QpLayout(nv, nu, rho_per_foot, contact), self.limits, weights,
+                                            solver, tolerance)
+                          for contact in ((0, 1), (0,), (1,))}
         # Ports and state.
         nx = plant.num_positions() + plant.num_velocities()
         self._state = self.DeclareVectorInputPort("plant_state", nx)
@@ -143,7 +143,7 @@ class ForceMappingQP(LeafSystem):
         yaw = 0.5 * (support.left.yaw + support.right.yaw)
         if abs(support.left.yaw - support.right.yaw) > math.pi:
             yaw += math.pi
-        R_d = yaw_rotation(yaw)
+        R_d = RotationMatrix.MakeZRotation(yaw).matrix()
         tasks = []
         for body, w, kp, kd in ((model.pelvis_body, self.weights.pelvis_orientation, self.gains.pelvis_kp,
                                  self.gains.pelvis_kd),
@@ -181,6 +181,23 @@ class ForceMappingQP(LeafSystem):
         s_right = load_share(ecmp, support.left.position, support.right.position)
         return 1.0 - s_right, s_right
 
+    def solve(self, context) -> tuple[QpMatrices | None, np.ndarray | None, "_Program | None", float]:
+        """One tick's QP from this system's inputs in ``context``: ``(matrices, solution,
+        program, solver call time [ms])``; the solution is ``None`` if the solve failed."""
+        data = self.gather(context)
+        contact = tuple(i for i, f in enumerate(data.feet) if f.in_contact)
+        program = self._programs.get(contact)
+        if program is None:
+            return None, None, None, 0.0
+        qp = assemble(data, program.layout, self.limits, self.weights, self.gains, program.template)
+        program.update(qp)
+        t = time.perf_counter()
+        sol = program.backend.solve(program)
+        solve_ms = 1e3 * (time.perf_counter() - t)
+        if sol is not None and not np.all(np.isfinite(sol)):
+            sol = None
+        return qp, sol, program, solve_ms
+
     def _update(self, context, discrete_state):
         previous = self._xd_value(context)
         nu = self._nu
@@ -188,22 +205,14 @@ class ForceMappingQP(LeafSystem):
         ok = False
         solve_ms = 0.0
         try:
-            data = self.gather(context)
-            contact = tuple(i for i, f in enumerate(data.feet) if f.in_contact)
-            program = self._programs.get(contact)
-            ok = program is not None
-            if ok:
-                qp = assemble(data, program.layout, self.limits, self.weights, self.gains, program.template)
-                t_solve = time.perf_counter()
-                sol = program.solve(qp, self._solver, self._options, self._result)
-                solve_ms = 1e3 * (time.perf_counter() - t_solve)
-                ok = sol is not None
+            qp, sol, program, solve_ms = self.solve(context)
+            ok = sol is not None
         except RuntimeError:
             ok = False
         elapsed_ms = 1e3 * (time.perf_counter() - t0)
         out = previous.copy()
         if ok:
-            out[:nu] = np.clip(sol[program.layout.tau], -self.limits.torque_limits, self.limits.torque_limits)
+            out[:nu] = np.clip(qp.torques(sol), -self.limits.torque_limits, self.limits.torque_limits)
             out[nu:nu + 6] = 0.0
             for i, rows in qp.Q_feet.items():
                 out[nu + 3 * i: nu + 3 * i + 3] = rows @ sol[program.layout.rho(i)]
@@ -221,29 +230,30 @@ class ForceMappingQP(LeafSystem):
 
 
 class _Program:
-    """The ``MathematicalProgram`` of one contact set, built once (Section VII, eq. 53)."""
+    """The ``MathematicalProgram`` of one contact set, built once (Section VII, eq. 53),
+    and the backend that solves it."""
 
-    def __init__(self, layout: QpLayout, limits: QpLimits, weights: QpWeights):
+    def __init__(self, layout: QpLayout, limits: QpLimits, weights: QpWeights, solver: str,
+                 tolerance: float | None):
         self.layout = layout
         self.template = make_template(layout, limits, weights)
-        n, nv = layout.n, layout.nv
+        n, nv, nu = layout.n, layout.nv, layout.nu
+        self.n = n
+        n_eq = len(self.template.unactuated_v) + 6 * len(layout.contact_feet)
         self.prog = MathematicalProgram()
-        x = self.prog.NewContinuousVariables(n, "x")
-        self.eom = self.prog.AddLinearEqualityConstraint(np.zeros((nv, n)), np.zeros(nv), x)
-        m = 6 * len(layout.contact_feet)
-        self.contact = self.prog.AddLinearEqualityConstraint(np.zeros((m, n)), np.zeros(m), x) if m else None
-        # Accelerations are free: bounds only on the torques and the force magnitudes.
+        self.x = x = self.prog.NewContinuousVariables(n, "x")
+        self.eq = self.prog.AddLinearEqualityConstraint(np.zeros((n_eq, n)), np.zeros(n_eq), x)
+        self.torque = self.prog.AddLinearConstraint(np.zeros((nu, n)), -np.ones(nu), np.ones(nu), x)
+        # Accelerations are free: bounds only on the force magnitudes.
         self.bounds = self.prog.AddBoundingBoxConstraint(np.zeros(n - nv), np.zeros(n - nv), x[nv:])
+        self.bound_columns = np.arange(nv, n)
         self.cost = self.prog.AddQuadraticCost(np.eye(n), np.zeros(n), x, is_convex=True)
+        self.equalities, self.inequalities = [self.eq], [self.torque]
+        self.backend = make_backend(solver, self, tolerance)
 
-    def solve(self, qp, solver, options, result) -> np.ndarray | None:
-        self.eom.evaluator().UpdateCoefficients(qp.A_eom, qp.b_eom)
-        if self.contact is not None:
-            self.contact.evaluator().UpdateCoefficients(qp.A_contact, qp.b_contact)
+    def update(self, qp: QpMatrices) -> None:
+        """Write the tick's coefficients into the program's bindings."""
+        self.eq.evaluator().UpdateCoefficients(qp.A_eq, qp.b_eq)
+        self.torque.evaluator().UpdateCoefficients(qp.T, qp.tau_lower - qp.t0, qp.tau_upper - qp.t0)
         self.bounds.evaluator().set_bounds(qp.lb, qp.ub)
         self.cost.evaluator().UpdateCoefficients(qp.H, qp.g, 0.0, True)
-        solver.Solve(self.prog, None, options, result)
-        if not result.is_success():
-            return None
-        sol = result.get_x_val()
-        return sol if np.all(np.isfinite(sol)) else None

@@ -46,12 +46,14 @@ class SwingFootTrajectory(LeafSystem):
     height (the tread it stands on).
 
     ``plant`` / ``model``: the controller's robot model, for the sole poses. The latch
-    ticks ``event_offset`` after the control ticks (after the state machine's), so it
-    sees the new single support and runs on its own (no cache invalidation elsewhere).
+    ticks with the control ticks: at the first tick of a single support (the state
+    machine's outputs already show it) the reference starts from the sole pose of the
+    plant state at that tick, and the update stores that pose; later ticks read it back.
+    The trajectory is rebuilt only when where it starts or ends changes.
     """
 
     def __init__(self, plant, model, clearance: float = 0.06, travel: tuple[float, float] = (0.15, 0.80),
-                 terrain=None, foot_length: float = 0.22, period: float = 1e-3, event_offset: float = 2e-6):
+                 terrain=None, foot_length: float = 0.22, period: float = 1e-3):
         super().__init__()
         require_finite("SwingFootTrajectory.clearance", clearance)
         if clearance < 0:
@@ -66,39 +68,62 @@ class SwingFootTrajectory(LeafSystem):
         self._support = self.DeclareAbstractInputPort("support", AbstractValue.Make(None))
         self._state = self.DeclareVectorInputPort("plant_state", nx)
         self._latch = self.DeclareDiscreteState(np.full(_LATCH, np.nan))
+        self._liftoff = self.DeclareCacheEntry(
+            "liftoff", ValueProducer(allocate=lambda: AbstractValue.Make(None), calc=self._calc_liftoff),
+            prerequisites_of_calc={self.input_port_ticket(self._support.get_index()),
+                                   self.input_port_ticket(self._state.get_index()),
+                                   self.discrete_state_ticket(self._latch)})
         self._trajectory = self.DeclareCacheEntry(
             "swing_trajectory", ValueProducer(allocate=lambda: AbstractValue.Make(None), calc=self._calc_trajectory),
-            prerequisites_of_calc={self.input_port_ticket(self._support.get_index()),
-                                   self.discrete_state_ticket(self._latch)})
+            prerequisites_of_calc={self.input_port_ticket(self._support.get_index()), self._liftoff.ticket()})
         self.DeclareAbstractOutputPort("swing_reference", lambda: AbstractValue.Make(None), self._calc_reference)
         self.DeclareVectorOutputPort("swing_position_desired", 4, self._calc_position)
-        self.DeclarePeriodicDiscreteUpdateEvent(period, event_offset, self._update_latch)
+        self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update_latch)
 
-    def _update_latch(self, context, discrete_state):
-        support: SupportState = self._support.Eval(context)
-        latched = context.get_discrete_state(self._latch).value()
-        if support.phase is not Phase.SINGLE_SUPPORT or latched[0] == support.step:
-            return EventStatus.DidNothing()
-        self._plant.SetPositionsAndVelocities(self._context, self._state.Eval(context))
-        foot = self._model.foot(support.swing_side.value)
-        X = foot.sole_frame.CalcPoseInWorld(self._context)
-        rpy = RollPitchYaw(X.rotation())
-        discrete_state.set_value(self._latch, np.array([support.step, *X.translation(), rpy.roll_angle(),
-                                                        rpy.pitch_angle(), rpy.yaw_angle()]))
-        return EventStatus.Succeeded()
-
-    def _calc_trajectory(self, context, value):
+    def _calc_liftoff(self, context, value):
+        """``[step, sole position (3), roll, pitch, yaw]`` where the swing foot left the ground
+        in the current single support (``None`` outside one): the latched numbers, or, at
+        the tick the single support begins, the sole pose in the plant state now."""
         support: SupportState = self._support.Eval(context)
         if support.phase is not Phase.SINGLE_SUPPORT:
             value.set_value(None)
             return
         latched = context.get_discrete_state(self._latch).value()
+        if latched[0] == support.step:
+            previous = value.get_value()
+            if previous is None or not np.array_equal(previous, latched):
+                value.set_value(latched.copy())
+            return
+        self._plant.SetPositionsAndVelocities(self._context, self._state.Eval(context))
+        foot = self._model.foot(support.swing_side.value)
+        X = foot.sole_frame.CalcPoseInWorld(self._context)
+        rpy = RollPitchYaw(X.rotation())
+        value.set_value(np.array([support.step, *X.translation(), rpy.roll_angle(), rpy.pitch_angle(),
+                                  rpy.yaw_angle()]))
+
+    def _update_latch(self, context, discrete_state):
+        liftoff = self._liftoff.Eval(context)
+        latched = context.get_discrete_state(self._latch).value()
+        if liftoff is None or latched[0] == liftoff[0]:
+            return EventStatus.DidNothing()
+        discrete_state.set_value(self._latch, liftoff)
+        return EventStatus.Succeeded()
+
+    def _calc_trajectory(self, context, value):
+        support: SupportState = self._support.Eval(context)
+        liftoff = self._liftoff.Eval(context)
+        if support.phase is not Phase.SINGLE_SUPPORT or liftoff is None:
+            value.set_value(None)
+            return
         planned = support.foot(support.swing_side)
-        if latched[0] == support.step:  # where the foot really left the ground
-            start, roll, pitch = latched[1:4], latched[4], latched[5]
-        else:  # before the latch ticks (2 us into the phase): the planned foothold
-            start, roll, pitch = planned.position, 0.0, 0.0
         target = support.swing_target
+        key = (support.step, support.swing_side, target.yaw, planned.yaw, support.phase_start,
+               support.phase_duration, liftoff.tobytes(), target.position.tobytes(), planned.position.tobytes(),
+               support.stance_foot.position.tobytes())
+        previous = value.get_value()
+        if previous is not None and previous[2] == key:
+            return
+        start, roll, pitch = liftoff[1:4], liftoff[4], liftoff[5]  # where the foot really left the ground
         if self.terrain is not None:
             obstacle = self.terrain.max_height_along(start, target.position, self.foot_margin)
         else:
@@ -106,14 +131,14 @@ class SwingFootTrajectory(LeafSystem):
         value.set_value((support.swing_side, SwingTrajectory(
             start, target.position, planned.yaw, target.yaw, support.phase_start, support.phase_duration,
             self.clearance, self.travel[0], obstacle, travel_end=self.travel[1], start_roll=roll,
-            start_pitch=pitch)))
+            start_pitch=pitch), key))
 
     def _calc_reference(self, context, output):
         trajectory = self._trajectory.Eval(context)
         if trajectory is None:
             output.set_value(None)
             return
-        side, swing = trajectory
+        side, swing, _ = trajectory
         output.set_value(SwingReference(side, swing.evaluate(context.get_time())))
 
     def _calc_position(self, context, output):

@@ -3,15 +3,21 @@
 State (in the context): :class:`WalkingState` — phase, step, phase start time, where
 each foot is, and the preview window latched at the start of the current step —
 stored as one numeric discrete-state vector (:func:`encode_state`). A periodic
-discrete update at the control period applies the transitions of Fig. 8; on ticks
-without a transition it reports ``DidNothing``, so Drake keeps every downstream cache
-(e.g. the generator's per-step precomputation) valid. (Numeric rather than abstract
-state on purpose: a discrete ``MultibodyPlant`` with sampled output ports runs an
-unrestricted update every step, and Drake then rewrites the abstract state of every
-system that has unrestricted events of its own, invalidating its dependents.) Drake
-likewise rewrites the discrete state of every system with a discrete update at an
-instant where another system's update succeeds (the plant, the QP): in such diagrams
-give the machine a small ``event_offset`` so that it ticks on its own.
+discrete update at the control period applies the transitions of Fig. 8.
+
+One control tick is one simulator step: the machine ticks with the plant and the QP
+(no event offset), and its outputs at a tick already show that tick's transition (they
+are computed from the stored state advanced by :meth:`WalkingStateMachine.transition`
+to the last tick's time; the update stores exactly that state). So the QP, the swing
+system and the generator see a new phase at the tick it begins, in one step, in a
+defined order: transition, then everything that reads the support. Numeric rather than
+abstract state on purpose: a discrete ``MultibodyPlant`` with sampled output ports runs
+an unrestricted update every step, and Drake then rewrites the abstract state of every
+system that has unrestricted events of its own. Drake rewrites the discrete state of
+every system that has an update at an instant where another system's update succeeds,
+which invalidates the caches that depend on it; the decoded state is therefore reused
+(the same objects) while the stored numbers do not change, so downstream caches that
+compare their inputs by identity (the generator's step splines) stay valid.
 """
 
 from __future__ import annotations
@@ -123,12 +129,9 @@ class WalkingStateMachine(LeafSystem):
 
     def __init__(self, initial_plan: FootstepPlan, period: float = 1e-3,
                  n_preview: int | None = DEFAULT_PREVIEW, start_time: float = 0.0,
-                 preview_capacity: int | None = None, event_offset: float = 0.0):
+                 preview_capacity: int | None = None):
         super().__init__()
         require_positive("WalkingStateMachine.period", period)
-        if not 0.0 <= event_offset < period:
-            raise InvalidInputError("WalkingStateMachine.event_offset", f"must lie in [0, period = {period:g} s)",
-                                    event_offset)
         check_preview(n_preview)
         if not isinstance(initial_plan, FootstepPlan):
             raise InvalidInputError("WalkingStateMachine.initial_plan", "must be a FootstepPlan",
@@ -145,10 +148,17 @@ class WalkingStateMachine(LeafSystem):
         initial = WalkingState(Phase.STANCE, 0, 0.0, initial_plan.initial_left, initial_plan.initial_right, None)
         self._xd = self.DeclareDiscreteState(encode_state(initial, self.capacity))
         self._plan_port = self.DeclareAbstractInputPort("footstep_plan", AbstractValue.Make(initial_plan))
-        state_ticket = {self.discrete_state_ticket(self._xd)}
+        # The stored state as objects (reused while the numbers are unchanged), and the
+        # state after this tick's transition (what the outputs show and the update stores).
+        self._stored = self.DeclareCacheEntry(
+            "stored_walking_state", ValueProducer(allocate=lambda: AbstractValue.Make((None, None)),
+                                                  calc=self._calc_stored),
+            prerequisites_of_calc={self.discrete_state_ticket(self._xd)})
         self._decoded = self.DeclareCacheEntry(
-            "walking_state", ValueProducer(allocate=lambda: AbstractValue.Make(initial), calc=self._calc_decoded),
-            prerequisites_of_calc=state_ticket)
+            "walking_state", ValueProducer(allocate=lambda: AbstractValue.Make((None, None, None)),
+                                           calc=self._calc_decoded),
+            prerequisites_of_calc={self._stored.ticket(), self.time_ticket(),
+                                   self.input_port_ticket(self._plan_port.get_index())})
         decoded = {self._decoded.ticket()}
         self.DeclareVectorOutputPort("phase", 1, lambda c, y: y.SetAtIndex(0, float(self._state(c).phase)),
                                      prerequisites_of_calc=decoded)
@@ -161,15 +171,35 @@ class WalkingStateMachine(LeafSystem):
         self.DeclareAbstractOutputPort(
             "previewed_steps", lambda: AbstractValue.Make(None), lambda c, y: y.set_value(self._state(c).window),
             prerequisites_of_calc=decoded)
-        self.event_offset = float(event_offset)
-        self.DeclarePeriodicDiscreteUpdateEvent(self.period, self.event_offset, self._update)
+        self._decoded_memo: dict[bytes, WalkingState] = {}
+        self.DeclarePeriodicDiscreteUpdateEvent(self.period, 0.0, self._update)
 
     # ---- queries ------------------------------------------------------------------------
+    def _calc_stored(self, context, value):
+        v = context.get_discrete_state(self._xd).value()
+        numbers, state = value.get_value()
+        if numbers is None or not np.array_equal(numbers, v):
+            key = v.tobytes()
+            state = self._decoded_memo.get(key)  # the object the update encoded, if it was this one
+            value.set_value((v.copy(), decode_state(v) if state is None else state))
+
+    def last_tick(self, t: float) -> float:
+        """The time of the last control tick at or before ``t``."""
+        return math.floor(t / self.period + 1e-6) * self.period
+
     def _calc_decoded(self, context, value):
-        value.set_value(decode_state(context.get_discrete_state(self._xd).value()))
+        stored = self._stored.Eval(context)[1]
+        plan = self._plan_port.Eval(context)
+        t = self.last_tick(context.get_time())
+        previous = value.get_value()
+        if previous[0] is stored and previous[1] is plan and previous[2] is not None and previous[2][0] == t:
+            return
+        value.set_value((stored, plan, (t, self.transition(stored, plan, t))))
 
     def _state(self, context) -> WalkingState:
-        return self._decoded.Eval(context)
+        """The state at the context's time: the stored one after this tick's transition."""
+        entry = self._decoded.Eval(context)
+        return entry[2][1]
 
     def get_walking_state(self, context) -> WalkingState:
         return self._state(context)
@@ -203,17 +233,21 @@ class WalkingStateMachine(LeafSystem):
 
     # ---- transitions ----------------------------------------------------------------------
     def _update(self, context, discrete_state):
-        s = self._state(context)
-        plan = self._plan_port.Eval(context)
-        t = context.get_time()
-        new = self.transition(s, plan, t)
-        if new is s:
+        stored = self._stored.Eval(context)[1]
+        new = self._state(context)  # after this tick's transition
+        if new is stored:
             return EventStatus.DidNothing()
         if new.window is not None and len(new.window.feet) > self.capacity:
             raise InvalidInputError("WalkingStateMachine.preview_capacity",
                                     f"the preview window has {len(new.window.feet)} feet; the state machine "
                                     f"holds {self.capacity}", len(new.window.feet))
-        discrete_state.set_value(self._xd, encode_state(new, self.capacity))
+        numbers = encode_state(new, self.capacity)
+        # A pure memo (numbers -> the same WalkingState object): decoding the stored numbers
+        # gives back the object the outputs showed at the transition.
+        if len(self._decoded_memo) >= 8:
+            self._decoded_memo.pop(next(iter(self._decoded_memo)))
+        self._decoded_memo[numbers.tobytes()] = new
+        discrete_state.set_value(self._xd, numbers)
         return EventStatus.Succeeded()
 
     def transition(self, s: WalkingState, plan: FootstepPlan, t: float) -> WalkingState:
@@ -245,7 +279,7 @@ class WalkingStateMachine(LeafSystem):
         left, right = (target, s.right) if target.side is Side.LEFT else (s.left, target)
         window = s.window
         fresh = preview_window(plan, s.step, self.n_preview)
-        if not _same_window(fresh, window):
+        if not same_window(fresh, window):
             window = fresh
         return replace(s, left=left, right=right, window=window)
 
@@ -258,8 +292,13 @@ class WalkingStateMachine(LeafSystem):
         return WalkingState(Phase.STANCE, k, t, s.left, s.right, s.window)
 
 
-def _same_window(a: PreviewWindow, b: PreviewWindow) -> bool:
-    if a.support_durations != b.support_durations or len(a.feet) != len(b.feet) or a.final != b.final:
+def same_window(a: PreviewWindow, b: PreviewWindow) -> bool:
+    """The same preview (feet, durations, timing), by value."""
+    if a is b:
+        return True
+    if (a.step != b.step or a.support_durations != b.support_durations or len(a.feet) != len(b.feet)
+            or a.final != b.final or a.t_ds != b.t_ds or a.alpha_ds_ini != b.alpha_ds_ini
+            or a.alpha_ht != b.alpha_ht or a.t_initial_transfer != b.t_initial_transfer or a.foot != b.foot):
         return False
     return all(f.side is g.side and f.yaw == g.yaw and (f.position == g.position).all()
                for f, g in zip(a.feet, b.feet))

@@ -7,8 +7,9 @@ support (both feet in contact: standing, initial transfer, DS) and single suppor
 separately, interleaved tick by tick:
 
 * ours: ``ForceMappingQP.gather`` (Drake kinematics and dynamics) + ``assemble`` (numpy),
-  then the OSQP solve (coefficient updates + ``Solve``), the steps of its discrete update
-  (called one by one through the system's program, solver and options attributes);
+  then the solve (the program's coefficient updates + the backend's solve; ProxQP with
+  its warm-started workspace unless ``solver`` says otherwise), the steps of
+  ``ForceMappingQP.solve`` called one by one;
 * TSID (:mod:`.tsid_qp`): ``prepare`` (state to pinocchio, references), then
   ``computeProblemData`` (pinocchio + tasks), then ``solve`` (eiquadprog, torques).
 
@@ -30,7 +31,7 @@ import numpy as np
 from dcm_drake.core.force_mapping import assemble
 from dcm_drake.experiments.peers.tsid_qp import TsidQP, TsidReferences
 
-TIMING_KEYS = ("ours_gather_assemble_ms", "ours_osqp_ms", "ours_total_ms",
+TIMING_KEYS = ("ours_gather_assemble_ms", "ours_osqp_ms", "ours_total_ms",  # ours_osqp_ms: our solve, any backend
                "tsid_prepare_ms", "tsid_data_ms", "tsid_solve_ms", "tsid_total_ms")
 CLASSES = ("double_support", "single_support")
 
@@ -105,7 +106,8 @@ def _load() -> tuple[float, float, float]:
 
 
 def bench_qp_vs_tsid(n_states: int = 300, repeats: int = 3, *, plan=None, settings=None,
-                     duration: float | None = None, ticks: list[Tick] | None = None, walk=None) -> dict:
+                     duration: float | None = None, ticks: list[Tick] | None = None, walk=None,
+                     solver: str | None = None) -> dict:
     """Replay ``n_states`` ticks of each class (evenly spaced over the walk) through our QP
     and TSID's, ``repeats`` passes; see the module docstring. ``ticks`` and ``walk`` (the
     ``HumanoidWalk`` they came from) skip the walk."""
@@ -129,8 +131,9 @@ def bench_qp_vs_tsid(n_states: int = 300, repeats: int = 3, *, plan=None, settin
         raise ValueError("bench_qp_vs_tsid: pass the walk with the ticks")
     plant, model = walk.control_plant, walk.control_model
     s = walk.settings
+    solver = s.solver if solver is None else solver
     ours = ForceMappingQP(plant, model, walk.plan.foot, period=s.control_period, weights=s.weights, gains=s.gains,
-                          mu=s.mu, solver="osqp")
+                          mu=s.mu, solver=solver)
     ctx = ours.CreateDefaultContext()
     ports = [ours.GetInputPort(name) for name in ("plant_state", "force_external_desired", "ecmp_desired",
                                                     "com_position", "support", "swing_reference")]
@@ -150,9 +153,10 @@ def bench_qp_vs_tsid(n_states: int = 300, repeats: int = 3, *, plan=None, settin
         data = ours.gather(ctx)
         contact = tuple(i for i, f in enumerate(data.feet) if f.in_contact)
         program = programs[contact]
-        mats = assemble(data, program.layout, ours.limits, ours.weights, ours.gains)
+        mats = assemble(data, program.layout, ours.limits, ours.weights, ours.gains, program.template)
         b, b_ = wall(), cpu()
-        sol = program.solve(mats, ours._solver, ours._options, ours._result)
+        program.update(mats)
+        sol = program.backend.solve(program)
         c, c_ = wall(), cpu()
         refs = TsidReferences.from_qp_input(data)
         d, d_ = wall(), cpu()
@@ -172,7 +176,7 @@ def bench_qp_vs_tsid(n_states: int = 300, repeats: int = 3, *, plan=None, settin
             if sol is None:
                 check["ours_failures"] += 1
             else:
-                tau = np.clip(sol[program.layout.tau], -ours.limits.torque_limits, ours.limits.torque_limits)
+                tau = np.clip(mats.torques(sol), -ours.limits.torque_limits, ours.limits.torque_limits)
                 forces = sum(rows @ sol[program.layout.rho(i)] for i, rows in mats.Q_feet.items())
                 check["ours_force_error_N"].append(float(np.linalg.norm(forces - fd)))
             if tau_peer is None or not np.all(np.isfinite(tau_peer)):
@@ -212,8 +216,9 @@ def bench_qp_vs_tsid(n_states: int = 300, repeats: int = 3, *, plan=None, settin
         contact = (0, 1) if n_contact == 2 else (0,)
         layout = programs[contact].layout
         form = peer.formulations[contact]
-        cls["sizes"] = {"ours": {"variables": layout.n, "equalities": layout.nv + 6 * len(contact),
-                                 "bounds": layout.nu + layout.n_rho},
+        n_eq = len(programs[contact].template.unactuated_v) + 6 * len(contact)
+        cls["sizes"] = {"ours": {"variables": layout.n, "equalities": n_eq, "inequality_rows": layout.nu,
+                                 "bounds": layout.n_rho, "solver": solver},
                         "tsid": {"variables": form.form.nVar, "equalities": form.form.nEq,
                                  "inequality_rows": form.form.nIn}}
         if in_walk is not None:
@@ -231,7 +236,7 @@ def format_table(r: dict) -> str:
     """The comparison as a text table (medians and p99 in ms, per class)."""
     ds, ss = r[CLASSES[0]], r[CLASSES[1]]
     rows = [("ours  gather + assemble (Drake, numpy)", "ours_gather_assemble_ms"),
-            ("ours  OSQP (update + Solve)", "ours_osqp_ms"),
+            ("ours  solve (update + solver)", "ours_osqp_ms"),
             ("ours  total", "ours_total_ms"),
             ("TSID  prepare (state, references)", "tsid_prepare_ms"),
             ("TSID  computeProblemData", "tsid_data_ms"),
@@ -265,7 +270,8 @@ def format_table(r: dict) -> str:
                        "tsid_solve_ms"))
     for name, cls in (("DS", ds), ("SS", ss)):
         o, t = cls["sizes"]["ours"], cls["sizes"]["tsid"]
-        lines.append(f"  {name}: ours {o['variables']} variables, {o['equalities']} equalities, {o['bounds']} bounds;"
+        lines.append(f"  {name}: ours ({o['solver']}) {o['variables']} variables, {o['equalities']} equalities, "
+                     f"{o['inequality_rows']} inequality rows, {o['bounds']} bounds;"
                      f" TSID {t['variables']} variables, {t['equalities']} equalities, {t['inequality_rows']}"
                      f" two-sided inequality rows")
 
