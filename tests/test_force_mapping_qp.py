@@ -145,3 +145,29 @@ def test_bad_parameters_are_refused(robot):
         ForceMappingQP(robot["plant"], robot["model"], robot["plan"].foot, mu=0.0)
     with pytest.raises(InvalidInputError, match="solver"):
         ForceMappingQP(robot["plant"], robot["model"], robot["plan"].foot, solver="gurobi")
+
+
+@pytest.mark.parametrize("angle", [0.0, 1e-8, 0.3, 2.0, np.pi - 1e-2, np.pi - 1e-5, np.pi])
+def test_rotation_error_is_drakes_angle_axis_up_to_180_degrees(angle):
+    """``rotation_error(R_d, R)`` is the rotation vector of ``R_d R^T``: Drake's AngleAxis,
+    including the range near pi where the skew part of the matrix vanishes."""
+    from pydrake.common.eigen_geometry import AngleAxis
+    from pydrake.math import RollPitchYaw, RotationMatrix
+
+    from dcm_drake.core.force_mapping import rotation_error
+
+    rng = np.random.default_rng(int(1e6 * angle) % 1000)
+    for _ in range(5):
+        axis = rng.normal(size=3)
+        axis /= np.linalg.norm(axis)
+        R = RotationMatrix(RollPitchYaw(rng.uniform(-np.pi, np.pi, 3)))
+        E = RotationMatrix(AngleAxis(angle, axis))
+        R_d = E @ R
+        w = rotation_error(R_d.matrix(), R.matrix())
+        aa = E.ToAngleAxis()
+        expected = aa.angle() * aa.axis()
+        if angle > np.pi - 1e-3:  # axis and -axis are the same rotation at pi
+            assert np.linalg.norm(w) == pytest.approx(angle, abs=1e-7)
+            assert min(np.linalg.norm(w - expected), np.linalg.norm(w + expected)) < 1e-6
+        else:
+            np.testing.assert_allclose(w, expected, atol=1e-9)

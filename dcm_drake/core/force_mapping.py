@@ -330,17 +330,22 @@ def assemble(data: QpInput, layout: QpLayout, limits: QpLimits, weights: QpWeigh
             A_contact[rows, :nv], b_contact[rows] = _toe_contact_rows(foot, gains.contact_kd)
             D[:, sl] = -(foot.J.T @ np.vstack([torque_W, force_W]))
         else:
-            R = foot.rotation
-            Qs = foot.wrench_basis
-            torque_W, force_W = R @ Qs[:3], R @ Qs[3:]
+            W = (foot.rotation @ foot.wrench_basis.reshape(2, 3, -1)).reshape(6, -1)  # world frame
+            torque_W, force_W = W[:3], W[3:]
             A_contact[rows, :nv] = foot.J
             b_contact[rows] = -foot.Jdot_v - gains.contact_kd * foot.velocity
-            D[:, sl] = -(foot.J[:3].T @ torque_W + foot.J[3:].T @ force_W)
+            np.matmul(foot.J.T, W, out=D[:, sl])
+            np.negative(D[:, sl], out=D[:, sl])
         force_rows[i] = force_W
-        moment_rows.append(torque_W + skew(foot.position - data.com) @ force_W)  # about the CoM
+        r = foot.position - data.com
+        moment = torque_W.copy()  # + r x f, about the CoM
+        moment[0] += r[1] * force_W[2] - r[2] * force_W[1]
+        moment[1] += r[2] * force_W[0] - r[0] * force_W[2]
+        moment[2] += r[0] * force_W[1] - r[1] * force_W[0]
+        moment_rows.append(moment)
         normal_rows.append(force_W[2])  # vertical component
     u, a = tpl.unactuated_v, tpl.actuated_v
-    A_eq = np.vstack([D[u], A_contact])
+    A_eq = np.concatenate([D[u], A_contact])
     b_eq = np.concatenate([-data.bias[u], b_contact])
     T, t0 = D[a], data.bias[a]
     # Force-level tasks on rho, stacked: eq. (54) (the sum of the contact forces against

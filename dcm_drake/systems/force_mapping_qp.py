@@ -77,6 +77,14 @@ class ForceMappingQP(LeafSystem):
             posture_q_nominal=np.asarray(model.nominal_posture, dtype=float),
             posture_is_leg=np.isin(model.posture_v_indices,
                                    np.concatenate([f.leg_v_indices for f in model.feet])))
+        self._nq = plant.num_positions()
+        self._world = plant.world_frame()
+        self._origin = np.zeros(3)
+        self._instances = [model.instance]
+        self._heading_memo = (None, None)  # a pure memo: (foot yaws, desired rotation)
+        self._orientation_frames = (
+            (model.pelvis_body.body_frame(), weights.pelvis_orientation, gains.pelvis_kp, gains.pelvis_kd),
+            (model.torso_body.body_frame(), weights.torso_orientation, gains.torso_kp, gains.torso_kd))
         self._posture_q = np.asarray(model.posture_q_indices)
         self._posture_v = np.asarray(model.posture_v_indices)
         self._actuated_v = np.asarray(model.actuated_v_indices)
@@ -119,9 +127,9 @@ class ForceMappingQP(LeafSystem):
         plant, model, ctx = self._plant, self._model, self._context
         x = self._state.Eval(context)
         plant.SetPositionsAndVelocities(ctx, x)
-        q, v = x[:plant.num_positions()], x[plant.num_positions():]
-        world = plant.world_frame()
-        kV = JacobianWrtVariable.kV
+        nq = self._nq
+        q, v = x[:nq], x[nq:]
+        world, kV, origin = self._world, JacobianWrtVariable.kV, self._origin
         support = self._support.Eval(context)
         in_contact = (support.left_in_contact, support.right_in_contact)
         toe_off_side = None
@@ -130,29 +138,22 @@ class ForceMappingQP(LeafSystem):
             if toe[0] == 1.0:
                 toe_off_side = 0 if toe[1] > 0 else 1
         feet = []
-        for foot, contact in zip(model.feet, in_contact):
+        for i, (foot, contact) in enumerate(zip(model.feet, in_contact)):
             frame = foot.sole_frame
-            J = plant.CalcJacobianSpatialVelocity(ctx, kV, frame, np.zeros(3), world, world)
-            Jdv = plant.CalcBiasSpatialAcceleration(ctx, kV, frame, np.zeros(3), world, world).get_coeffs()
+            J = plant.CalcJacobianSpatialVelocity(ctx, kV, frame, origin, world, world)
+            Jdv = plant.CalcBiasSpatialAcceleration(ctx, kV, frame, origin, world, world).get_coeffs()
             X = frame.CalcPoseInWorld(ctx)
             feet.append(FootState(contact, X.rotation().matrix(), X.translation(), J, Jdv, J @ v,
-                                  self._wrench_bases[len(feet)], toe_off=contact and toe_off_side == len(feet),
+                                  self._wrench_bases[i], toe_off=contact and toe_off_side == i,
                                   contact_points=foot.contact_points, mu=self.mu, n_edges=self._n_edges))
         com = self._com.Eval(context)
-        L = plant.CalcSpatialMomentumInWorldAboutPoint(ctx, [model.instance], com).rotational()
-        yaw = 0.5 * (support.left.yaw + support.right.yaw)
-        if abs(support.left.yaw - support.right.yaw) > math.pi:
-            yaw += math.pi
-        R_d = RotationMatrix.MakeZRotation(yaw).matrix()
+        L = plant.CalcSpatialMomentumInWorldAboutPoint(ctx, self._instances, com).rotational()
+        R_d = self._heading(support)
         tasks = []
-        for body, w, kp, kd in ((model.pelvis_body, self.weights.pelvis_orientation, self.gains.pelvis_kp,
-                                 self.gains.pelvis_kd),
-                                (model.torso_body, self.weights.torso_orientation, self.gains.torso_kp,
-                                 self.gains.torso_kd)):
-            frame = body.body_frame()
-            J = plant.CalcJacobianSpatialVelocity(ctx, kV, frame, np.zeros(3), world, world)[:3]
-            Jdv = plant.CalcBiasSpatialAcceleration(ctx, kV, frame, np.zeros(3), world, world).rotational()
-            tasks.append((OrientationTask(body.EvalPoseInWorld(ctx).rotation().matrix(), J @ v, J, Jdv, R_d),
+        for frame, w, kp, kd in self._orientation_frames:
+            J = plant.CalcJacobianAngularVelocity(ctx, kV, frame, world, world)
+            Jdv = plant.CalcBiasSpatialAcceleration(ctx, kV, frame, origin, world, world).rotational()
+            tasks.append((OrientationTask(frame.CalcRotationMatrixInWorld(ctx).matrix(), J @ v, J, Jdv, R_d),
                           w, kp, kd))
         swing = None
         ref = self._swing.Eval(context)
@@ -160,13 +161,25 @@ class ForceMappingQP(LeafSystem):
             s = ref.sample
             swing = SwingTask(0 if ref.side is Side.LEFT else 1, s.position, s.velocity, s.acceleration,
                               s.rotation, s.angular_velocity, s.angular_acceleration)
+        bias = plant.CalcBiasTerm(ctx)
+        bias -= plant.CalcGravityGeneralizedForces(ctx)
         return QpInput(
-            M=plant.CalcMassMatrix(ctx),
-            bias=plant.CalcBiasTerm(ctx) - plant.CalcGravityGeneralizedForces(ctx),
+            M=plant.CalcMassMatrix(ctx), bias=bias,
             q_posture=q[self._posture_q], v_posture=v[self._posture_v], feet=feet, com=com,
             angular_momentum=L, force_external_desired=self._f_ext.Eval(context),
             load_share=self._load_share(support, self._ecmp.Eval(context)), swing=swing,
             orientation_tasks=tasks)
+
+    def _heading(self, support) -> np.ndarray:
+        """The desired pelvis and torso orientation: the mean yaw of the feet (a Drake
+        ``RotationMatrix``, kept while the feet's yaws do not change)."""
+        key = (support.left.yaw, support.right.yaw)
+        if self._heading_memo[0] != key:
+            yaw = 0.5 * (key[0] + key[1])
+            if abs(key[0] - key[1]) > math.pi:
+                yaw += math.pi
+            self._heading_memo = (key, RotationMatrix.MakeZRotation(yaw).matrix())
+        return self._heading_memo[1]
 
     def _load_share(self, support, ecmp) -> tuple[float, float] | None:
         """Vertical load fractions (left, right) in two-foot phases, from the nominal eCMP."""
