@@ -171,3 +171,52 @@ def test_rotation_error_is_drakes_angle_axis_up_to_180_degrees(angle):
             assert min(np.linalg.norm(w - expected), np.linalg.norm(w + expected)) < 1e-6
         else:
             np.testing.assert_allclose(w, expected, atol=1e-9)
+
+
+@pytest.mark.slow
+def test_backends_give_the_same_torques_and_forces_on_walk_states():
+    """The default backend (DAQP, an active-set solver, workspace kept between ticks) on the
+    recorded inputs of a walk (standing, initial transfer, single and double support),
+    against three other solvers of the same program:
+
+    * ProxQP (tolerance 1e-8): the same torques and contact forces to 0.01 N m / 0.01 N
+      (measured: 3.6e-3 N m, 4.7e-3 N);
+    * Drake's OSQP and Clarabel (set up anew every tick, tolerance 1e-8): DAQP's solution
+      is at least as good, i.e. its cost is not above theirs (they stop up to 2 N m away,
+      at a higher cost), and it satisfies every constraint of the program.
+    """
+    from dcm_drake.experiments.peers.bench_qp import record_walk_ticks
+
+    ticks, result, fell = record_walk_ticks(duration=2.2)
+    assert not fell
+    walk = result.walk
+    s = walk.settings
+    qps = {name: ForceMappingQP(walk.control_plant, walk.control_model, walk.plan.foot, weights=s.weights,
+                                gains=s.gains, mu=s.mu, solver=name, tolerance=None if name == "daqp" else 1e-8)
+           for name in ("daqp", "proxqp", "osqp", "clarabel")}
+    contexts = {name: qp.CreateDefaultContext() for name, qp in qps.items()}
+    names = ("plant_state", "force_external_desired", "ecmp_desired", "com_position", "support", "swing_reference")
+    phases = set()
+    for tick in ticks[::20]:
+        out = {}
+        for name, qp in qps.items():
+            ctx = contexts[name]
+            for port, value in zip(names, (tick.x, tick.force_external_desired, tick.ecmp_desired,
+                                           tick.com_position, tick.support, tick.swing_reference)):
+                qp.GetInputPort(port).FixValue(ctx, value)
+            mats, sol, program, _ = qp.solve(ctx)
+            assert sol is not None, (name, tick.time)
+            forces = np.concatenate([mats.Q_feet[i] @ sol[program.layout.rho(i)] if i in mats.Q_feet
+                                     else np.zeros(3) for i in (0, 1)])
+            out[name] = (mats.torques(sol), forces, 0.5 * sol @ mats.H @ sol + mats.g @ sol, mats, sol, program)
+        phases.add(tick.support.phase)
+        tau, forces, cost, mats, sol, program = out["daqp"]
+        np.testing.assert_allclose(out["proxqp"][0], tau, atol=0.01, err_msg=f"t = {tick.time}")
+        np.testing.assert_allclose(out["proxqp"][1], forces, atol=0.01, err_msg=f"t = {tick.time}")
+        for name in ("osqp", "clarabel"):
+            assert cost <= out[name][2] + 1e-6 * max(1.0, abs(cost)), (name, tick.time)
+        rho = sol[program.layout.rho()]
+        assert np.abs(mats.A_eq @ sol - mats.b_eq).max() < 1e-6
+        assert np.all(rho >= mats.lb - 1e-9) and np.all(rho <= mats.ub + 1e-6)
+        assert np.all(np.abs(tau) <= mats.tau_upper + 1e-6)
+    assert {Phase.STANCE, Phase.INITIAL_TRANSFER, Phase.SINGLE_SUPPORT, Phase.DOUBLE_SUPPORT} <= phases
