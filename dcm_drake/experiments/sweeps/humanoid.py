@@ -86,9 +86,10 @@ class _WalkMonitor:
 
     def __init__(self, walk, *, t_watch: float, t_stop: float, divergence: float, settle: float | None = None,
                  min_observe: float = math.inf, equilibrium=(0.0, 0.0, 0.0)):
-        from dcm_drake.experiments.walk import FallMonitor
+        from dcm_drake.experiments.walk import FALL_CHECK_PERIOD, FallMonitor
 
         self.fall = FallMonitor(walk)
+        self._next_check, self._check_period = -math.inf, FALL_CHECK_PERIOD
         self.t_watch, self.t_stop, self.divergence = t_watch, t_stop, divergence
         self.settle, self.min_observe = settle, min_observe
         # divergence is measured from xi_d + equilibrium, beyond the distance the run starts at
@@ -109,11 +110,17 @@ class _WalkMonitor:
     def __call__(self, root):
         from pydrake.systems.framework import EventStatus
 
+        # A Simulator monitor runs after every step; the checks (which evaluate the
+        # estimator and the generator again on the stepped state) run every
+        # FALL_CHECK_PERIOD, as in run_walk.
+        t = root.get_time()
+        if t < self._next_check - 1e-9:
+            return EventStatus.DidNothing()
+        self._next_check = t + self._check_period
         status = self.fall(root)
         if self.fall.time is not None:
             self.reason = "fell"
             return status
-        t = root.get_time()
         self.error_vector = self.dcm_error(root)
         self.error = float(np.linalg.norm(self.error_vector))
         if t >= self.t_watch:
