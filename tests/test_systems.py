@@ -230,3 +230,25 @@ def test_sampled_force_lag_is_the_exact_discretization_of_eq44():
                                    rtol=1e-12)
     with pytest.raises(InvalidInputError, match="k_f"):
         SampledForceLag(0.0, period)
+
+
+def test_immutable_values_are_shared_by_drake_instead_of_copied():
+    """The frozen values that travel through Drake's abstract ports and states come back
+    from its copies (AbstractValue.Clone, copy.deepcopy) as the same object; a plain
+    Python object is copied."""
+    import copy
+
+    from pydrake.common.value import AbstractValue
+
+    from dcm_drake.core.preview import preview_batch, preview_window
+    from dcm_drake.core.terrain import BlockField
+    from dcm_drake.systems.step_adjuster import AdjusterState
+
+    plan = straight_walk(3, 0.3)
+    values = [plan, plan.steps[0], plan.foot, plan.limits, StepAdjustment(0, plan.steps[0]), AdjusterState(),
+              BlockField(n_columns=2), preview_window(plan, 1), preview_batch(plan)]
+    for value in values:
+        assert AbstractValue.Make(value).Clone().get_value() is value, type(value).__name__
+        assert copy.deepcopy(value) is value, type(value).__name__
+    plain = {"a": [1.0]}
+    assert AbstractValue.Make(plain).Clone().get_value() is not plain

@@ -26,6 +26,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
+from dcm_drake.core.immutable import shared_on_copy
 from dcm_drake.errors import InvalidInputError
 
 
@@ -43,13 +44,10 @@ class Side(str, Enum):
         return 1.0 if self is Side.LEFT else -1.0
 
 
+@shared_on_copy
 @dataclass(frozen=True)
 class Foothold:
     """A foot placement: sole centre ``position`` (world, m), ``yaw`` (rad), ``side``."""
-
-    def __deepcopy__(self, memo):
-        return self  # immutable: Drake's copies of abstract values may share it
-
 
     position: np.ndarray
     yaw: float
@@ -76,6 +74,7 @@ class Foothold:
         return np.array([c * d[0] + s * d[1], -s * d[0] + c * d[1], d[2]])
 
 
+@shared_on_copy
 @dataclass(frozen=True)
 class FootGeometry:
     """Rectangular foot and its eCMP points for the heel-to-toe generator (Fig. 7).
@@ -84,16 +83,13 @@ class FootGeometry:
     along the foot's x axis, relative to the sole centre (m).
     """
 
-    def __deepcopy__(self, memo):
-        return self  # immutable: Drake's copies of abstract values may share it
-
-
     length: float = 0.22
     width: float = 0.10
     heel_ecmp_offset: float = -0.05
     toe_ecmp_offset: float = 0.05
 
 
+@shared_on_copy
 @dataclass(frozen=True)
 class PlanLimits:
     """Kinematic limits a plan must respect (all configurable).
@@ -102,10 +98,6 @@ class PlanLimits:
     is taken from; the step height is the vertical change between them.
     """
 
-    def __deepcopy__(self, memo):
-        return self  # immutable: Drake's copies of abstract values may share it
-
-
     max_step_length: float = 0.9
     max_step_width: float = 0.6
     min_step_width: float = 0.0
@@ -113,13 +105,10 @@ class PlanLimits:
     max_yaw_change: float = 1.0
 
 
+@shared_on_copy
 @dataclass(frozen=True)
 class FootstepPlan:
     """Initial stance, footholds and timing of a walk (validated at construction)."""
-
-    def __deepcopy__(self, memo):
-        return self  # immutable: Drake's copies of abstract values may share it
-
 
     initial_left: Foothold
     initial_right: Foothold

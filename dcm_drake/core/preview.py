@@ -18,12 +18,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from dcm_drake.core.footstep_plan import FootGeometry, Foothold, FootstepPlan
+from dcm_drake.core.immutable import shared_on_copy
 from dcm_drake.errors import InvalidInputError
 
 DEFAULT_PREVIEW = 4
 """Footholds in the window, the current support foot included (paper: r_vrp,d,1..4)."""
 
 
+@shared_on_copy
 @dataclass(frozen=True)
 class PreviewWindow:
     """What the generators see when step ``step`` (1-based) starts.
@@ -33,10 +35,6 @@ class PreviewWindow:
     it has ``len(feet) - 1`` entries when ``final`` (the window ends with the plan's
     last foot) and ``len(feet)`` otherwise.
     """
-
-    def __deepcopy__(self, memo):
-        return self  # immutable: Drake's copies of abstract values may share it
-
 
     step: int
     feet: tuple[Foothold, ...]
@@ -66,6 +64,7 @@ class PreviewWindow:
             t_ds=self.t_ds, alpha_ds_ini=self.alpha_ds_ini, alpha_ht=self.alpha_ht, foot=self.foot)
 
 
+@shared_on_copy
 @dataclass(frozen=True)
 class PreviewBatch:
     """``B`` windows of width ``n`` as arrays; window ``b`` has ``n_feet[b]`` real feet.
@@ -74,10 +73,6 @@ class PreviewBatch:
     support durations: the backward recursion (21) passes the terminal DCM through
     such virtual feet unchanged.
     """
-
-    def __deepcopy__(self, memo):
-        return self  # immutable: Drake's copies of abstract values may share it
-
 
     steps: np.ndarray  # (B,)
     positions: np.ndarray  # (B, n, 3)

@@ -17,6 +17,7 @@ from typing import Sequence
 import numpy as np
 
 from dcm_drake.core.footstep_plan import FIG17_HEIGHT_DIFFERENCES_CM, Foothold, FootstepPlan, Side, stairs
+from dcm_drake.core.immutable import shared_on_copy
 from dcm_drake.errors import InvalidInputError, require_finite, require_positive
 
 
@@ -110,6 +111,7 @@ class Staircase(Terrain):
                       first_foot=first_foot, t_step=t_step, **timing)
 
 
+@shared_on_copy
 @dataclass(frozen=True)
 class BlockField(Terrain):
     """Rough terrain: a grid of flat blocks ``block_length x block_width`` (a column per step
@@ -140,9 +142,6 @@ class BlockField(Terrain):
         heights = rng.uniform(-self.height_range, self.height_range, size=(self.n_columns, self.lanes))
         heights.flags.writeable = False
         object.__setattr__(self, "_heights", heights)
-
-    def __deepcopy__(self, memo):
-        return self
 
     @property
     def heights(self) -> np.ndarray:

@@ -8,16 +8,14 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import EventStatus, LeafSystem
 
 from dcm_drake.core.footstep_plan import Foothold, FootstepPlan
+from dcm_drake.core.immutable import shared_on_copy
 from dcm_drake.errors import InvalidInputError
 
 
+@shared_on_copy
 @dataclass(frozen=True)
 class StepAdjustment:
     """A request to move ``steps[index]`` (0-based) of the plan to ``foothold``."""
-
-    def __deepcopy__(self, memo):
-        return self  # immutable: Drake's copies of abstract values may share it
-
 
     index: int
     foothold: Foothold

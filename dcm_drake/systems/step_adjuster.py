@@ -49,6 +49,7 @@ from pydrake.systems.framework import Diagram, EventStatus, LeafSystem
 from dcm_drake.core import prismatic_inverted_pendulum as pip
 from dcm_drake.core.dcm import GRAVITY, dcm_from_com, dcm_time_constant
 from dcm_drake.core.footstep_plan import Foothold, FootstepPlan
+from dcm_drake.core.immutable import shared_on_copy
 from dcm_drake.core.generators import make_generator
 from dcm_drake.core.preview import DEFAULT_PREVIEW, PreviewWindow, check_preview, preview_window
 from dcm_drake.core.walking_phases import Phase
@@ -57,6 +58,7 @@ from dcm_drake.systems.footstep_source import FootstepSource, StepAdjustment
 from dcm_drake.systems.walking_state_machine import SupportState, WalkingState, WalkingStateMachine
 
 
+@shared_on_copy
 @dataclass(frozen=True)
 class PredictedTransition:
     """A forward prediction from ``t_start`` to the support switch at ``t_transition``.
@@ -80,9 +82,6 @@ class PredictedTransition:
             a = np.array(getattr(self, name), dtype=float)
             a.flags.writeable = False
             object.__setattr__(self, name, a)
-
-    def __deepcopy__(self, memo):
-        return self  # immutable
 
     def state_at(self, t: float) -> np.ndarray:
         t = min(max(t, self.trajectory.start_time()), self.trajectory.end_time())
@@ -142,6 +141,7 @@ class TransitionPredictor:
                                    _time.perf_counter() - start)
 
 
+@shared_on_copy
 @dataclass(frozen=True)
 class AdjusterState:
     """The step adjuster's memory (abstract state).
@@ -163,12 +163,6 @@ class AdjusterState:
     n_predictions: int = 0
     prediction_time: float = 0.0
     n_rejected: int = 0
-
-    def __deepcopy__(self, memo):
-        # Immutable (frozen; replaced, never modified, by the update): Drake copies the
-        # state before every unrestricted update, and a deep copy of the predicted
-        # trajectory would cost more than the update itself.
-        return self
 
 
 ADJUSTMENT_VECTOR_SIZE = 16
