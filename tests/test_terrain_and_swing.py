@@ -115,11 +115,13 @@ def test_swing_from_a_pitched_liftoff_blends_to_a_flat_landing():
     """After a toe-off the foot leaves the ground pitched: the desired orientation starts
     there, is flat from the end of the lift on, and its angular velocity and acceleration
     are the derivatives of the rotation."""
-    s = SwingTrajectory([0, 0, 0.05], [0.8, 0, 0], 0.1, 0.4, 0.0, 0.6, start_roll=0.05, start_pitch=0.6)
-    from dcm_drake.core.swing_trajectory import rpy_rotation
+    from pydrake.math import RollPitchYaw
 
-    np.testing.assert_allclose(s.evaluate(0.0).rotation, rpy_rotation(0.05, 0.6, 0.1), atol=1e-12)
-    np.testing.assert_allclose(s.evaluate(0.6).rotation, rpy_rotation(0.0, 0.0, 0.4), atol=1e-12)
+    s = SwingTrajectory([0, 0, 0.05], [0.8, 0, 0], 0.1, 0.4, 0.0, 0.6, start_roll=0.05, start_pitch=0.6)
+    np.testing.assert_allclose(s.evaluate(0.0).rotation, RollPitchYaw(0.05, 0.6, 0.1).ToRotationMatrix().matrix(),
+                               atol=1e-12)
+    np.testing.assert_allclose(s.evaluate(0.6).rotation, RollPitchYaw(0.0, 0.0, 0.4).ToRotationMatrix().matrix(),
+                               atol=1e-12)
     np.testing.assert_allclose(s.evaluate(0.0).angular_velocity, 0.0, atol=1e-12)
 
     def vee(M):
@@ -132,6 +134,36 @@ def test_swing_from_a_pitched_liftoff_blends_to_a_flat_landing():
         np.testing.assert_allclose(e.angular_velocity, w, atol=1e-7)
         a = (s.evaluate(t + h).angular_velocity - s.evaluate(t - h).angular_velocity) / (2 * h)
         np.testing.assert_allclose(e.angular_acceleration, a, atol=1e-5)
+
+
+def test_swing_orientation_is_drakes_roll_pitch_yaw():
+    """The pure-numpy rotation, angular velocity and angular acceleration of the swing
+    foot agree with Drake's RollPitchYaw: its rotation matrix, its angular velocity from
+    the RPY rates, and the RPY accelerations it recovers from the angular acceleration
+    (the rates of the blend, at every phase of a swing that leaves pitched and rolled)."""
+    from pydrake.math import RollPitchYaw
+
+    from dcm_drake.core.swing_trajectory import quintic, rpy_angular_velocity, rpy_rotation
+
+    rng = np.random.default_rng(3)
+    for roll, pitch, yaw in rng.uniform(-1.2, 1.2, size=(20, 3)):
+        rates = rng.normal(size=3)
+        rpy = RollPitchYaw(roll, pitch, yaw)
+        np.testing.assert_allclose(rpy_rotation(roll, pitch, yaw), rpy.ToRotationMatrix().matrix(), atol=1e-14)
+        np.testing.assert_allclose(rpy_angular_velocity(roll, pitch, yaw, rates),
+                                   rpy.CalcAngularVelocityInParentFromRpyDt(rates), atol=1e-14)
+    T, lift = 0.6, 0.35
+    s = SwingTrajectory([0, 0, 0.05], [0.8, 0.1, 0], 0.1, 0.9, 0.0, T, start_roll=0.3, start_pitch=0.6, lift=lift)
+    for t in np.linspace(0.01, 0.59, 12):
+        e = s.evaluate(t)
+        up, dup, ddup = quintic(t / T / lift)
+        rpy = RollPitchYaw(0.3 * (1 - up), 0.6 * (1 - up), e.yaw)
+        rates = np.array([-0.3 * dup, -0.6 * dup, 0.0]) / (lift * T) + [0, 0, e.yaw_rate]
+        np.testing.assert_allclose(e.rotation, rpy.ToRotationMatrix().matrix(), atol=1e-14)
+        np.testing.assert_allclose(e.angular_velocity, rpy.CalcAngularVelocityInParentFromRpyDt(rates), atol=1e-12)
+        rpy_ddt = rpy.CalcRpyDDtFromRpyDtAndAngularAccelInParent(rates, e.angular_acceleration)
+        np.testing.assert_allclose(rpy_ddt, np.array([-0.3 * ddup, -0.6 * ddup, 0.0]) / (lift * T) ** 2
+                                   + [0, 0, e.yaw_acceleration], atol=1e-9)
 
 
 def test_terrain_models_are_up_to_date_and_parse_in_drake():

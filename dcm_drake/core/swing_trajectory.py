@@ -53,7 +53,8 @@ class SwingSample:
 
 
 def rpy_rotation(roll: float, pitch: float, yaw: float) -> np.ndarray:
-    """``Rz(yaw) Ry(pitch) Rx(roll)`` (Drake's RollPitchYaw convention)."""
+    """``Rz(yaw) Ry(pitch) Rx(roll)``: ``RollPitchYaw(roll, pitch, yaw).ToRotationMatrix()`` of
+    Drake, in numpy (the core has no Drake types; the tests compare the two)."""
     cr, sr, cp, sp, cy, sy = (math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch),
                               math.cos(yaw), math.sin(yaw))
     return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
@@ -62,7 +63,8 @@ def rpy_rotation(roll: float, pitch: float, yaw: float) -> np.ndarray:
 
 
 def rpy_angular_velocity(roll: float, pitch: float, yaw: float, rates) -> np.ndarray:
-    """World-frame angular velocity of ``rpy_rotation`` for RPY rates ``(roll', pitch', yaw')``."""
+    """World-frame angular velocity of ``rpy_rotation`` for RPY rates ``(roll', pitch', yaw')``:
+    Drake's ``RollPitchYaw.CalcAngularVelocityInParentFromRpyDt``."""
     dr, dp, dy = rates
     cy, sy, cp, sp = math.cos(yaw), math.sin(yaw), math.cos(pitch), math.sin(pitch)
     return np.array([cy * cp * dr - sy * dp, sy * cp * dr + cy * dp, -sp * dr + dy])
