@@ -230,6 +230,41 @@ def test_sampled_force_lag_is_the_exact_discretization_of_eq44():
                                    rtol=1e-12)
     with pytest.raises(InvalidInputError, match="k_f"):
         SampledForceLag(0.0, period)
+    # From the standing force F0 it moves as F_c + (F0 - F_c) exp(-k_f t).
+    builder = DiagramBuilder()
+    command = builder.AddSystem(ConstantVectorSource([10.0, -20.0, 700.0]))
+    lag = builder.AddSystem(SampledForceLag(k_f, period, initial_force=(0.0, 0.0, 600.0)))
+    builder.Connect(command.get_output_port(), lag.GetInputPort("force_command"))
+    simulator = Simulator(builder.Build())
+    for steps in (1, 7):
+        simulator.AdvanceTo(steps * period)
+        force = lag.GetOutputPort("force").Eval(lag.GetMyContextFromRoot(simulator.get_context()))
+        decay = math.exp(-k_f * steps * period)
+        np.testing.assert_allclose(force, [10.0 * (1 - decay), -20.0 * (1 - decay), 700.0 - 100.0 * decay],
+                                   rtol=1e-12)
+
+
+def test_force_lag_is_eq44():
+    """force_lag: a step command F_c reaches F_c (1 - exp(-k_f t)) (the continuous (44));
+    its output is its state."""
+    from pydrake.systems.primitives import ConstantVectorSource
+
+    from dcm_drake.systems.perturbations import force_lag
+
+    k_f = 3.0
+    builder = DiagramBuilder()
+    command = builder.AddSystem(ConstantVectorSource([10.0, -20.0, 700.0]))
+    lag = builder.AddSystem(force_lag(k_f))
+    builder.Connect(command.get_output_port(), lag.get_input_port())
+    assert not lag.HasDirectFeedthrough(0, 0)
+    simulator = Simulator(builder.Build())
+    simulator.get_mutable_integrator().set_target_accuracy(1e-10)
+    for t in (0.1, 0.5, 2.0):
+        simulator.AdvanceTo(t)
+        force = lag.get_output_port().Eval(lag.GetMyContextFromRoot(simulator.get_context()))
+        np.testing.assert_allclose(force, np.array([10.0, -20.0, 700.0]) * (1.0 - math.exp(-k_f * t)), rtol=1e-7)
+    with pytest.raises(InvalidInputError, match="k_f"):
+        force_lag(-1.0)
 
 
 def test_immutable_values_are_shared_by_drake_instead_of_copied():

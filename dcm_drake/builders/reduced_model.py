@@ -22,7 +22,7 @@ from dcm_drake.core.preview import DEFAULT_PREVIEW
 from dcm_drake.systems.dcm_controller import DcmController
 from dcm_drake.systems.dcm_trajectory_generator import DcmTrajectoryGenerator
 from dcm_drake.systems.footstep_source import FootstepSource
-from dcm_drake.systems.perturbations import ComMeasurementOffset, ForceLag, ForceWindows, estimated_mass
+from dcm_drake.systems.perturbations import ComMeasurementOffset, ForceWindows, estimated_mass, force_lag
 from dcm_drake.systems.point_mass import PointMass
 from dcm_drake.systems.walking_state_machine import WalkingStateMachine
 
@@ -54,9 +54,9 @@ def _add_feedback_loop(builder: DiagramBuilder, *, mass, delta_z_vrp, g, k_xi, p
     force = controller.GetOutputPort("force_total_command")
     lag = None
     if p.k_f is not None:
-        lag = builder.AddNamedSystem("force_lag", ForceLag(p.k_f))
-        builder.Connect(force, lag.GetInputPort("force_command"))
-        force = lag.GetOutputPort("force")
+        lag = builder.AddNamedSystem("force_lag", force_lag(p.k_f))
+        builder.Connect(force, lag.get_input_port())
+        force = lag.get_output_port()
     disturbances = []
     if np.any(np.asarray(p.force) != 0.0):
         disturbances.append(builder.AddNamedSystem("force_disturbance",

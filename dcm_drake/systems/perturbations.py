@@ -5,8 +5,9 @@
   that act during time windows;
 - CoM measurement offset (37), (38): :func:`ComMeasurementOffset_`;
 - mass estimate ``(1 + d_m) m`` (49): :func:`estimated_mass`, the controller's parameter;
-- first-order force lag (44): :func:`ForceLag_` (continuous state) and
-  :class:`SampledForceLag` (its exact discretization, for discrete diagrams).
+- first-order force lag (44): :func:`force_lag` (Drake's ``FirstOrderLowPassFilter``) and
+  :class:`SampledForceLag` (its exact discretization, a discrete ``LinearSystem``, for
+  discrete diagrams).
 """
 
 from __future__ import annotations
@@ -14,7 +15,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.systems.framework import LeafSystem, LeafSystem_
+from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem, LeafSystem_
+from pydrake.systems.primitives import FirstOrderLowPassFilter, LinearSystem
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from dcm_drake.systems import SCALARS
@@ -29,55 +31,34 @@ def estimated_mass(mass: float, d_m: float) -> float:
     return (1.0 + d_m) * mass
 
 
-@TemplateSystem.define("ForceLag_", T_list=SCALARS)
-def ForceLag_(T):
-    class Impl(LeafSystem_[T]):
-        """Eq. (44): ``F_dot = -k_f (F - F_c)``. Input ``force_command``, output ``force``,
-        continuous state ``F`` (3)."""
-
-        def _construct(self, k_f: float, converter=None):
-            LeafSystem_[T].__init__(self, converter)
-            self.k_f = require_positive("ForceLag.k_f", k_f)
-            self._command = self.DeclareVectorInputPort("force_command", 3)
-            self.DeclareContinuousState(3)
-            self.DeclareVectorOutputPort(
-                "force", 3, lambda c, y: y.SetFromVector(c.get_continuous_state_vector().CopyToVector()),
-                prerequisites_of_calc={self.xc_ticket()})
-
-        def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other.k_f, converter=converter)
-
-        def DoCalcTimeDerivatives(self, context, derivatives):
-            f = context.get_continuous_state_vector().CopyToVector()
-            derivatives.get_mutable_vector().SetFromVector(-self.k_f * (f - self._command.Eval(context)))
-
-    return Impl
+def force_lag(k_f: float) -> FirstOrderLowPassFilter:
+    """Eq. (44) ``F_dot = -k_f (F - F_c)``: Drake's ``FirstOrderLowPassFilter`` with the time
+    constant ``1 / k_f`` on the 3 force components (input: the command ``F_c``, output: its
+    continuous state ``F``; zero by default). It converts to AutoDiff (for ``Linearize``)."""
+    return FirstOrderLowPassFilter(1.0 / require_positive("force_lag.k_f", k_f), 3)
 
 
-ForceLag = ForceLag_[None]
-
-
-class SampledForceLag(LeafSystem):
+class SampledForceLag(Diagram):
     """Eq. (44) ``F_dot = -k_f (F - F_c)`` sampled every ``period`` s with the command held
     in between: ``F[k+1] = a F[k] + (1 - a) F_c[k]``, ``a = exp(-k_f period)`` (exact for a
-    zero-order-held command). Input ``force_command``, output ``force`` (the discrete state,
-    ``initial_force`` at the start: no direct feedthrough)."""
+    zero-order-held command), as Drake's discrete ``LinearSystem`` ``(a I, (1 - a) I, I, 0)``.
+    Input ``force_command``, output ``force`` (the discrete state, ``initial_force`` at the
+    start: no direct feedthrough)."""
 
-    def __init__(self, k_f: float, period: float, initial_force=(0.0, 0.0, 0.0), offset: float = 0.0):
+    def __init__(self, k_f: float, period: float, initial_force=(0.0, 0.0, 0.0)):
         super().__init__()
         self.k_f = require_positive("SampledForceLag.k_f", k_f)
         self.period = require_positive("SampledForceLag.period", period)
         initial = np.asarray(initial_force, dtype=float).reshape(3)
         require_finite("SampledForceLag.initial_force", initial)
         self.a = float(np.exp(-self.k_f * self.period))
-        self._command = self.DeclareVectorInputPort("force_command", 3)
-        self._state = self.DeclareDiscreteState(initial)
-        self.DeclarePeriodicDiscreteUpdateEvent(self.period, offset, self._update)
-        self.DeclareStateOutputPort("force", self._state)
-
-    def _update(self, context, state):
-        f = context.get_discrete_state(self._state).get_value()
-        state.get_mutable_vector(self._state).SetFromVector(self.a * f + (1.0 - self.a) * self._command.Eval(context))
+        builder = DiagramBuilder()
+        lag = builder.AddNamedSystem("lag", LinearSystem(self.a * np.eye(3), (1.0 - self.a) * np.eye(3), np.eye(3),
+                                                         np.zeros((3, 3)), self.period))
+        lag.configure_default_state(initial)
+        builder.ExportInput(lag.get_input_port(), "force_command")
+        builder.ExportOutput(lag.get_output_port(), "force")
+        builder.BuildInto(self)
 
 
 @TemplateSystem.define("ComMeasurementOffset_", T_list=SCALARS)
