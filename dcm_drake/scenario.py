@@ -150,23 +150,11 @@ def scenario_from_data(data, *, where: str = "scenario", base_dir: str | Path | 
 
 def dump_scenario(scenario: Scenario) -> str:
     """The scenario as YAML: every key (defaults and nulls included), variants tagged;
-    :func:`load_scenario` reads it back to the same scenario."""
-    import yaml
+    :func:`load_scenario` reads it back to the same scenario.
 
-    class Dumper(yaml.SafeDumper):
-        pass
+    Drake's ``yaml_dump`` of the untyped data (it writes the ``_tag`` of a variant as its
+    YAML tag). Not ``yaml_dump_typed``: it leaves out an optional field that is ``None``,
+    which reads back as the field's default (``controller.n_preview: null`` as 4)."""
+    from pydrake.common.yaml import yaml_dump
 
-    def represent(dumper, data):
-        if "_tag" in data:
-            body = {k: v for k, v in data.items() if k != "_tag"}
-            return dumper.represent_mapping(data["_tag"], body)
-        return dumper.represent_dict(data)
-
-    def represent_list(dumper, data):  # short lists of numbers in flow style ([x, y, z])
-        flow = all(isinstance(v, (int, float)) for v in data) and len(data) <= 12
-        return dumper.represent_sequence("tag:yaml.org,2002:seq", data, flow_style=flow)
-
-    Dumper.add_representer(dict, represent)
-    Dumper.add_representer(list, represent_list)
-    return yaml.dump(_to_data(scenario, Scenario), Dumper=Dumper, sort_keys=False, default_flow_style=False,
-                     allow_unicode=True, width=100)
+    return yaml_dump(_to_data(scenario, Scenario))

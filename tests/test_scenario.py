@@ -43,6 +43,10 @@ def test_every_shipped_walk_scenario_loads_converts_and_round_trips(name, tmp_pa
     path = tmp_path / f"{name}.yaml"
     path.write_text(dump_scenario(scenario))
     assert load_scenario(path) == scenario
+    # Nulls too, where the default is not null (all previewed steps, not 4).
+    nulls = load_scenario(shipped_scenarios()[name], [("controller.n_preview", None)])
+    path.write_text(dump_scenario(nulls))
+    assert load_scenario(path) == nulls and nulls.controller.n_preview is None
 
 
 def _same_plan(a, b) -> bool:
