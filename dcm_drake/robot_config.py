@@ -32,13 +32,12 @@ Validation raises :class:`~dcm_drake.errors.InvalidInputError` whose ``field`` r
 
 # No "from __future__ import annotations": yaml_load_typed needs real (non-string) type hints.
 
-import dataclasses
 import math
-import typing
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from dcm_drake.errors import InvalidInputError
+from dcm_drake.yaml_schema import check_schema
 
 #: Upper bound accepted for ``mu`` (the configured friction is a coefficient, not a margin).
 MU_MAX = 2.0
@@ -118,7 +117,7 @@ def load_robot_config(path: str | Path = DEFAULT_CONFIG_PATH) -> RobotConfig:
         raw = yaml_load(filename=str(path))
     except Exception as error:  # yaml syntax error
         raise InvalidInputError(where, f"cannot parse YAML: {error}") from error
-    _check_schema(RobotConfig, raw, where, "")
+    check_schema(RobotConfig, raw, where, require_all=True)
     try:
         config = yaml_load_typed(schema=RobotConfig, filename=str(path),
                                  allow_yaml_with_no_schema=False,
@@ -197,55 +196,3 @@ def _validate_foot(foot: FootConfig, where: str) -> None:
         raise InvalidInputError(f"{where}.leg_joints", "must list the leg's joints", foot.leg_joints)
     if len(set(foot.leg_joints)) != len(foot.leg_joints):
         raise InvalidInputError(f"{where}.leg_joints", "must not repeat a joint", foot.leg_joints)
-
-
-# ----------------------------------------------------------------------------
-# Strict schema check of the untyped YAML data (precise key paths in messages)
-# ----------------------------------------------------------------------------
-
-
-def _check_schema(schema, data, where: str, prefix: str) -> None:
-    """Check ``data`` (from an untyped YAML load) against dataclass ``schema``."""
-    label = prefix or "<top level>"
-    if not isinstance(data, dict):
-        raise InvalidInputError(f"{where}: {label}", f"must be a mapping with keys "
-                                f"{[f.name for f in dataclasses.fields(schema)]}", data)
-    hints = typing.get_type_hints(schema)
-    names = [f.name for f in dataclasses.fields(schema)]
-    for key in data:
-        if key not in names:
-            raise InvalidInputError(f"{where}: {prefix}{key}", f"unknown key (expected one of {names})")
-    for name in names:
-        if name not in data:
-            raise InvalidInputError(f"{where}: {prefix}{name}", "missing key")
-        _check_value(hints[name], data[name], where, f"{prefix}{name}")
-
-
-def _check_value(hint, value, where: str, key: str) -> None:
-    origin = typing.get_origin(hint)
-    if dataclasses.is_dataclass(hint):
-        _check_schema(hint, value, where, f"{key}.")
-    elif hint is str:
-        if not isinstance(value, str):
-            raise InvalidInputError(f"{where}: {key}", "must be a string", value)
-    elif hint is float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise InvalidInputError(f"{where}: {key}", "must be a number", value)
-        if not math.isfinite(value):
-            raise InvalidInputError(f"{where}: {key}", "must be finite", value)
-    elif origin is list:
-        (item,) = typing.get_args(hint)
-        if not isinstance(value, list):
-            raise InvalidInputError(f"{where}: {key}", "must be a list", value)
-        for i, element in enumerate(value):
-            _check_value(item, element, where, f"{key}[{i}]")
-    elif origin is dict:
-        key_type, item = typing.get_args(hint)
-        if not isinstance(value, dict):
-            raise InvalidInputError(f"{where}: {key}", "must be a mapping", value)
-        for name, element in value.items():
-            if not isinstance(name, key_type):
-                raise InvalidInputError(f"{where}: {key}", "keys must be strings", name)
-            _check_value(item, element, where, f"{key}.{name}")
-    else:  # pragma: no cover - only reached if the schema grows a new type
-        raise TypeError(f"unsupported schema type {hint!r} for {key}")

@@ -1,17 +1,18 @@
 """The YAML side of the scenario files: reading a file, ``KEY=VALUE`` overrides, the
-strict check of untyped data against a dataclass schema (precise key paths in the
-messages) and the typed value back to untyped data (variants tagged)."""
+strict check of untyped data against the schema (:mod:`dcm_drake.yaml_schema`, with the
+scenario's cap on list lengths) and the typed value back to untyped data (variants tagged)."""
 
 import dataclasses
-import math
 import re
 import types
 import typing
 from pathlib import Path
 from typing import Union
 
+from dcm_drake import yaml_schema
 from dcm_drake.errors import InvalidInputError
 from dcm_drake.scenario_schema import MAX_STEPS
+from dcm_drake.yaml_schema import _tag_name
 
 
 def read_yaml(path: str | Path, where: str | None = None):
@@ -105,82 +106,8 @@ def _one_line(error: Exception) -> str:
 
 
 def check_schema(schema, data, where: str, prefix: str = "") -> None:
-    """Check untyped ``data`` against dataclass ``schema``: a mapping with known keys (and
-    the ``_required`` ones), values of the right types, numbers finite."""
-    label = prefix.rstrip(".") or "<top level>"
-    names = [f.name for f in dataclasses.fields(schema)]
-    if not isinstance(data, dict):
-        raise InvalidInputError(f"{where}: {label}", f"must be a mapping (keys: {', '.join(names)})", data)
-    hints = typing.get_type_hints(schema)
-    for key in data:
-        if key == "_tag":
-            continue
-        if not isinstance(key, str) or key not in names:
-            raise InvalidInputError(f"{where}: {prefix}{key}", f"unknown key (expected one of: {', '.join(names)})")
-    for name in getattr(schema, "_required", ()):
-        if name not in data:
-            raise InvalidInputError(f"{where}: {prefix}{name}", "missing key (required)")
-    for name in names:
-        if name in data:
-            _check_value(hints[name], data[name], where, f"{prefix}{name}")
-
-
-def _tag_name(cls) -> str:
-    return cls.__name__
-
-
-def _check_value(hint, value, where: str, key: str) -> None:
-    origin = typing.get_origin(hint)
-    args = typing.get_args(hint)
-    if origin in (Union, types.UnionType):
-        options = [a for a in args if a is not type(None)]
-        if len(options) < len(args):  # Optional
-            if value is None:
-                return
-            if len(options) == 1:
-                _check_value(options[0], value, where, key)
-                return
-        # A variant of dataclasses, chosen by tag (untagged: the first one).
-        tags = {f"!{_tag_name(c)}": c for c in options}
-        if not isinstance(value, dict):
-            raise InvalidInputError(f"{where}: {key}", f"must be a mapping tagged with one of "
-                                    f"{', '.join(tags)}", value)
-        tag = value.get("_tag", f"!{_tag_name(options[0])}")
-        if not isinstance(tag, str) or tag not in tags:
-            raise InvalidInputError(f"{where}: {key}", f"unknown type tag (expected one of {', '.join(tags)})", tag)
-        check_schema(tags[tag], value, where, f"{key}.")
-        return
-    if dataclasses.is_dataclass(hint):
-        if isinstance(value, dict) and "_tag" in value:
-            raise InvalidInputError(f"{where}: {key}", "takes no type tag (only terrain and plan do)",
-                                    value["_tag"])
-        check_schema(hint, value, where, f"{key}.")
-    elif hint is str:
-        if not isinstance(value, str):
-            raise InvalidInputError(f"{where}: {key}", "must be a string", value)
-    elif hint is bool:
-        if not isinstance(value, bool):
-            raise InvalidInputError(f"{where}: {key}", "must be true or false", value)
-    elif hint is int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise InvalidInputError(f"{where}: {key}", "must be an integer", value)
-    elif hint is float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise InvalidInputError(f"{where}: {key}", "must be a number", value)
-        if not math.isfinite(value):
-            raise InvalidInputError(f"{where}: {key}", "must be finite (no NaN or inf)", value)
-        if abs(value) > 1e12:
-            raise InvalidInputError(f"{where}: {key}", "must lie in [-1e12, 1e12]", value)
-    elif origin is list:
-        (item,) = args
-        if not isinstance(value, list):
-            raise InvalidInputError(f"{where}: {key}", "must be a list", value)
-        if len(value) > 10 * MAX_STEPS:
-            raise InvalidInputError(f"{where}: {key}", f"must have at most {10 * MAX_STEPS} items", len(value))
-        for i, element in enumerate(value):
-            _check_value(item, element, where, f"{key}[{i}]")
-    else:  # pragma: no cover - only reached if the schema grows a new type
-        raise TypeError(f"unsupported schema type {hint!r} for {key}")
+    """:func:`dcm_drake.yaml_schema.check_schema` with the scenario's cap on list lengths."""
+    yaml_schema.check_schema(schema, data, where, prefix, max_items=10 * MAX_STEPS)
 
 
 def _to_data(value, hint):
