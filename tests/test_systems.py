@@ -287,3 +287,29 @@ def test_immutable_values_are_shared_by_drake_instead_of_copied():
         assert copy.deepcopy(value) is value, type(value).__name__
     plain = {"a": [1.0]}
     assert AbstractValue.Make(plain).Clone().get_value() is not plain
+
+
+def test_force_windows_sum_the_active_pushes():
+    """ForceWindows: the sum of the pushes with t_start <= t < t_start + duration; the
+    PushSource applies the same force to its body."""
+    from pydrake.multibody.plant import MultibodyPlant
+    from pydrake.multibody.tree import SpatialInertia
+
+    from dcm_drake.systems.pushes import ForceWindows, Push, PushSource
+
+    pushes = [Push(0.1, 0.2, (1.0, 0.0, 0.0)), Push(0.2, 0.05, (0.0, 2.0, -3.0))]
+    plant = MultibodyPlant(0.0)
+    body = plant.AddRigidBody("box", SpatialInertia.SolidBoxWithMass(1.0, 0.1, 0.1, 0.1))
+    plant.Finalize()
+    for system in (ForceWindows(pushes), PushSource(body, pushes)):
+        context = system.CreateDefaultContext()
+        for t, expected in ((0.05, [0, 0, 0]), (0.1, [1, 0, 0]), (0.2, [1, 2, -3]), (0.26, [1, 0, 0]),
+                            (0.31, [0, 0, 0])):
+            context.SetTime(t)
+            np.testing.assert_array_equal(system.GetOutputPort("force").Eval(context), expected)
+            if isinstance(system, PushSource):
+                (applied,) = system.GetOutputPort("applied_spatial_force").Eval(context)
+                assert applied.body_index == body.index()
+                np.testing.assert_array_equal(applied.F_Bq_W.translational(), expected)
+    with pytest.raises(InvalidInputError, match="Push.duration"):
+        Push(0.1, 0.0, (1.0, 0.0, 0.0))

@@ -34,7 +34,7 @@ from dcm_drake.errors import InvalidInputError, require_positive
 from dcm_drake.systems.dcm_controller import DcmController
 from dcm_drake.systems.dcm_trajectory_generator import DcmTrajectoryGenerator
 from dcm_drake.systems.footstep_source import FootstepSource
-from dcm_drake.systems.perturbations import ForceWindow, ForceWindows
+from dcm_drake.systems.pushes import ForceWindows, Push
 from dcm_drake.systems.prismatic_inverted_pendulum import PrismaticInvertedPendulum, SupportVector, VelocityPush
 from dcm_drake.systems.step_adjuster import StepAdjuster, TransitionPredictor
 from dcm_drake.systems.walking_state_machine import WalkingStateMachine
@@ -227,7 +227,7 @@ class PipWalk:
     controller: object
     plant: PrismaticInvertedPendulum
     adjuster: StepAdjuster | None
-    force_windows: tuple[ForceWindow, ...]
+    force_windows: tuple[Push, ...]
     pushes: tuple[VelocityPush, ...]
     logs: dict[str, VectorLogSink] = field(default_factory=dict)
 
@@ -261,7 +261,7 @@ def build_pip_walk(plan: FootstepPlan, height: pip.HeightFunction, config: PipLo
                    log_period: float = 5e-3) -> PipWalk:
     """The PIP walk of Section VIII-A over ``height``.
 
-    ``force_windows``: :class:`ForceWindow` s of the unknown external force;
+    ``force_windows``: :class:`~dcm_drake.systems.pushes.Push` es of the unknown external force;
     ``pushes``: :class:`VelocityPush` es; ``adjuster.enabled``: step adjustment on/off.
     Logs (every ``log_period``): ``state``, ``dcm``, ``dcm_desired``, ``ecmp_desired``,
     ``ecmp_command``, ``ecmp_feasible``, ``leg_force``, ``force_disturbance``, ``support``,
@@ -278,8 +278,8 @@ def build_pip_walk(plan: FootstepPlan, height: pip.HeightFunction, config: PipLo
     require_positive("build_pip_walk.log_period", log_period)
     force_windows, pushes = tuple(force_windows), tuple(pushes)
     for i, w in enumerate(force_windows):
-        if not isinstance(w, ForceWindow):
-            raise InvalidInputError(f"build_pip_walk.force_windows[{i}]", "must be a ForceWindow", type(w).__name__)
+        if not isinstance(w, Push):
+            raise InvalidInputError(f"build_pip_walk.force_windows[{i}]", "must be a Push", type(w).__name__)
     builder = DiagramBuilder()
     loop = _add_closed_loop(builder, plan, height, config, config.period, pushes)
     disturbance = builder.AddNamedSystem("force_disturbance", ForceWindows(force_windows))

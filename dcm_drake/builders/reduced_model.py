@@ -22,8 +22,9 @@ from dcm_drake.core.preview import DEFAULT_PREVIEW
 from dcm_drake.systems.dcm_controller import DcmController
 from dcm_drake.systems.dcm_trajectory_generator import DcmTrajectoryGenerator
 from dcm_drake.systems.footstep_source import FootstepSource
-from dcm_drake.systems.perturbations import ComMeasurementOffset, ForceWindows, estimated_mass, force_lag
+from dcm_drake.systems.perturbations import ComMeasurementOffset, estimated_mass, force_lag
 from dcm_drake.systems.point_mass import PointMass
+from dcm_drake.systems.pushes import ForceWindows
 from dcm_drake.systems.walking_state_machine import WalkingStateMachine
 
 

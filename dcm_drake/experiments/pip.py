@@ -39,7 +39,7 @@ from dcm_drake.core.footstep_plan import FootstepPlan
 from dcm_drake.core.preview import DEFAULT_PREVIEW
 from dcm_drake.experiments.progress import advance
 from dcm_drake.errors import InvalidInputError, require_finite, require_positive
-from dcm_drake.systems.perturbations import ForceWindow
+from dcm_drake.systems.pushes import Push
 from dcm_drake.systems.prismatic_inverted_pendulum import VelocityPush
 
 DEFAULT_K_XI = 8.0
@@ -177,12 +177,13 @@ class PipScenarioParams:
         return StepAdjusterConfig(self.step_adjustment, self.replan_tolerance, self.min_replan_interval,
                                   self.prediction_accuracy, max_reach=self.max_step_reach)
 
-    def force_windows(self) -> tuple[ForceWindow, ...]:
+    def force_windows(self) -> tuple[Push, ...]:
         if self.force_N == 0.0:
             return ()
         d = np.asarray(self.force_direction, float)
         f = self.force_N * d / np.linalg.norm(d)
-        return (ForceWindow(self.force_window[0], self.force_window[1], tuple(f)),)
+        t0, t1 = self.force_window
+        return (Push(t0, t1 - t0, tuple(f)),)
 
     def pushes(self) -> tuple[VelocityPush, ...]:
         out = []

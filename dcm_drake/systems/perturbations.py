@@ -1,8 +1,8 @@
-"""The perturbations of Section VI (each its own system) and timed disturbances.
+"""The perturbations of Section VI (each its own system).
 
 - constant unknown external force (41): Drake's ``ConstantVectorSource`` + ``Adder``
-  (see :mod:`dcm_drake.builders.reduced_model`), or :class:`ForceWindows` for forces
-  that act during time windows;
+  (see :mod:`dcm_drake.builders.reduced_model`), or
+  :class:`~dcm_drake.systems.pushes.ForceWindows` for forces that act during time windows;
 - CoM measurement offset (37), (38): :func:`ComMeasurementOffset_`;
 - mass estimate ``(1 + d_m) m`` (49): :func:`estimated_mass`, the controller's parameter;
 - first-order force lag (44): :func:`force_lag` (Drake's ``FirstOrderLowPassFilter``) and
@@ -12,10 +12,8 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
-from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem, LeafSystem_
+from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem_
 from pydrake.systems.primitives import FirstOrderLowPassFilter, LinearSystem
 from pydrake.systems.scalar_conversion import TemplateSystem
 
@@ -88,37 +86,3 @@ def ComMeasurementOffset_(T):
 
 
 ComMeasurementOffset = ComMeasurementOffset_[None]
-
-
-@dataclass(frozen=True)
-class ForceWindow:
-    """A constant force ``force`` [N] acting from ``t_start`` to ``t_end`` [s]."""
-
-    t_start: float
-    t_end: float
-    force: tuple[float, float, float]
-
-    def __post_init__(self):
-        require_finite("ForceWindow.t_start", self.t_start)
-        require_finite("ForceWindow.force", self.force)
-        if not self.t_end > self.t_start:
-            raise InvalidInputError("ForceWindow.t_end", f"must be > t_start = {self.t_start:g} s", self.t_end)
-
-
-class ForceWindows(LeafSystem):
-    """Output ``force`` (3): the sum of the :class:`ForceWindow` s active at the context time."""
-
-    def __init__(self, windows=()):
-        super().__init__()
-        self.windows = tuple(windows)
-        self.DeclareVectorOutputPort("force", 3, self._calc, prerequisites_of_calc={self.time_ticket()})
-
-    def force_at(self, t: float) -> np.ndarray:
-        f = np.zeros(3)
-        for w in self.windows:
-            if w.t_start <= t < w.t_end:
-                f += w.force
-        return f
-
-    def _calc(self, context, output):
-        output.SetFromVector(self.force_at(context.get_time()))

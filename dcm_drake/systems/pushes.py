@@ -1,5 +1,7 @@
-"""Pushes on the humanoid: short external forces on a body, through the plant's
-``applied_spatial_force`` input."""
+"""Pushes: constant external forces over time windows. :class:`ForceWindows` outputs their
+sum as a vector (the unknown external force of the reduced models, (41));
+:class:`PushSource` also applies it to a body of a plant (the humanoid's torso), through
+the plant's ``applied_spatial_force`` input."""
 
 from __future__ import annotations
 
@@ -16,8 +18,8 @@ from dcm_drake.errors import InvalidInputError, require_finite, require_positive
 
 @dataclass(frozen=True)
 class Push:
-    """A constant force ``force`` [N] (world frame) on the robot's torso from ``t_start``
-    for ``duration`` s: an impulse of ``force * duration`` [N s]."""
+    """A constant force ``force`` [N] (world frame) from ``t_start`` for ``duration`` s (until
+    :attr:`t_end`): an impulse of ``force * duration`` [N s]."""
 
     t_start: float
     duration: float
@@ -31,28 +33,45 @@ class Push:
             raise InvalidInputError("Push.force", "must have 3 components", self.force)
 
     @property
+    def t_end(self) -> float:
+        return self.t_start + self.duration
+
+    @property
     def impulse(self) -> np.ndarray:
         return np.asarray(self.force, dtype=float) * self.duration
 
 
-class PushSource(LeafSystem):
-    """Output ``applied_spatial_force`` (a list of ``ExternallyAppliedSpatialForce``):
-    the pushes active at the context time, applied at the origin of ``body``."""
+class ForceWindows(LeafSystem):
+    """Output ``force`` (3): the sum of the :class:`Push` es active at the context time
+    (``t_start <= t < t_end``)."""
 
-    def __init__(self, body, pushes):
+    def __init__(self, pushes=()):
         super().__init__()
         self.pushes = tuple(pushes)
-        self._body_index = body.index()
-        self.DeclareAbstractOutputPort("applied_spatial_force",
-                                       lambda: AbstractValue.Make([ExternallyAppliedSpatialForce()]),
-                                       self._calc, prerequisites_of_calc={self.time_ticket()})
+        self.DeclareVectorOutputPort("force", 3, self._calc_force, prerequisites_of_calc={self.time_ticket()})
 
     def force_at(self, t: float) -> np.ndarray:
         f = np.zeros(3)
         for p in self.pushes:
-            if p.t_start <= t < p.t_start + p.duration:
+            if p.t_start <= t < p.t_end:
                 f += p.force
         return f
+
+    def _calc_force(self, context, output):
+        output.SetFromVector(self.force_at(context.get_time()))
+
+
+class PushSource(ForceWindows):
+    """:class:`ForceWindows` whose force also acts on ``body``: output
+    ``applied_spatial_force`` (a list of one ``ExternallyAppliedSpatialForce``, the force
+    at the body's origin, world frame)."""
+
+    def __init__(self, body, pushes):
+        super().__init__(pushes)
+        self._body_index = body.index()
+        self.DeclareAbstractOutputPort("applied_spatial_force",
+                                       lambda: AbstractValue.Make([ExternallyAppliedSpatialForce()]),
+                                       self._calc, prerequisites_of_calc={self.time_ticket()})
 
     def _calc(self, context, output):
         applied = ExternallyAppliedSpatialForce()
