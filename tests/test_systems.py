@@ -301,15 +301,16 @@ def test_force_windows_sum_the_active_pushes():
     plant = MultibodyPlant(0.0)
     body = plant.AddRigidBody("box", SpatialInertia.SolidBoxWithMass(1.0, 0.1, 0.1, 0.1))
     plant.Finalize()
-    for system in (ForceWindows(pushes), PushSource(body, pushes)):
-        context = system.CreateDefaultContext()
-        for t, expected in ((0.05, [0, 0, 0]), (0.1, [1, 0, 0]), (0.2, [1, 2, -3]), (0.26, [1, 0, 0]),
-                            (0.31, [0, 0, 0])):
-            context.SetTime(t)
-            np.testing.assert_array_equal(system.GetOutputPort("force").Eval(context), expected)
-            if isinstance(system, PushSource):
-                (applied,) = system.GetOutputPort("applied_spatial_force").Eval(context)
-                assert applied.body_index == body.index()
-                np.testing.assert_array_equal(applied.F_Bq_W.translational(), expected)
+    windows, source = ForceWindows(pushes), PushSource(body, pushes)
+    assert source.num_output_ports() == 1
+    windows_context, source_context = windows.CreateDefaultContext(), source.CreateDefaultContext()
+    for t, expected in ((0.05, [0, 0, 0]), (0.1, [1, 0, 0]), (0.2, [1, 2, -3]), (0.26, [1, 0, 0]), (0.31, [0, 0, 0])):
+        windows_context.SetTime(t)
+        source_context.SetTime(t)
+        np.testing.assert_array_equal(windows.get_output_port().Eval(windows_context), expected)
+        (applied,) = source.get_output_port().Eval(source_context)
+        assert applied.body_index == body.index()
+        np.testing.assert_array_equal(applied.F_Bq_W.translational(), expected)
+        np.testing.assert_array_equal(applied.F_Bq_W.rotational(), [0, 0, 0])
     with pytest.raises(InvalidInputError, match="Push.duration"):
         Push(0.1, 0.0, (1.0, 0.0, 0.0))

@@ -1,7 +1,7 @@
 """Pushes: constant external forces over time windows. :class:`ForceWindows` outputs their
 sum as a vector (the unknown external force of the reduced models, (41));
-:class:`PushSource` also applies it to a body of a plant (the humanoid's torso), through
-the plant's ``applied_spatial_force`` input."""
+:class:`PushSource` applies it to a body of a plant (the humanoid's torso), through the
+plant's ``applied_spatial_force`` input."""
 
 from __future__ import annotations
 
@@ -41,33 +41,35 @@ class Push:
         return np.asarray(self.force, dtype=float) * self.duration
 
 
+def total_force(pushes, t: float) -> np.ndarray:
+    """The sum of the forces of the :class:`Push` es active at ``t`` (``t_start <= t < t_end``)."""
+    f = np.zeros(3)
+    for p in pushes:
+        if p.t_start <= t < p.t_end:
+            f += p.force
+    return f
+
+
 class ForceWindows(LeafSystem):
-    """Output ``force`` (3): the sum of the :class:`Push` es active at the context time
-    (``t_start <= t < t_end``)."""
+    """Output ``force`` (3): :func:`total_force` of ``pushes`` at the context time."""
 
     def __init__(self, pushes=()):
         super().__init__()
         self.pushes = tuple(pushes)
-        self.DeclareVectorOutputPort("force", 3, self._calc_force, prerequisites_of_calc={self.time_ticket()})
+        self.DeclareVectorOutputPort("force", 3, self._calc, prerequisites_of_calc={self.time_ticket()})
 
-    def force_at(self, t: float) -> np.ndarray:
-        f = np.zeros(3)
-        for p in self.pushes:
-            if p.t_start <= t < p.t_end:
-                f += p.force
-        return f
-
-    def _calc_force(self, context, output):
-        output.SetFromVector(self.force_at(context.get_time()))
+    def _calc(self, context, output):
+        output.SetFromVector(total_force(self.pushes, context.get_time()))
 
 
-class PushSource(ForceWindows):
-    """:class:`ForceWindows` whose force also acts on ``body``: output
-    ``applied_spatial_force`` (a list of one ``ExternallyAppliedSpatialForce``, the force
-    at the body's origin, world frame)."""
+class PushSource(LeafSystem):
+    """Output ``applied_spatial_force`` (a list of one ``ExternallyAppliedSpatialForce``):
+    :func:`total_force` of ``pushes`` at the context time, applied at the origin of ``body``
+    (world frame)."""
 
     def __init__(self, body, pushes):
-        super().__init__(pushes)
+        super().__init__()
+        self.pushes = tuple(pushes)
         self._body_index = body.index()
         self.DeclareAbstractOutputPort("applied_spatial_force",
                                        lambda: AbstractValue.Make([ExternallyAppliedSpatialForce()]),
@@ -77,5 +79,5 @@ class PushSource(ForceWindows):
         applied = ExternallyAppliedSpatialForce()
         applied.body_index = self._body_index
         applied.p_BoBq_B = np.zeros(3)
-        applied.F_Bq_W = SpatialForce(np.zeros(3), self.force_at(context.get_time()))
+        applied.F_Bq_W = SpatialForce(np.zeros(3), total_force(self.pushes, context.get_time()))
         output.set_value([applied])
