@@ -7,10 +7,14 @@ scenario converts to."""
 # No "from __future__ import annotations": yaml_load_typed needs real (non-string) type hints.
 
 import dataclasses
+import functools
+import typing
 from dataclasses import dataclass, field
 from typing import Union
 
-from dcm_drake.core.footstep_plan import FIG17_HEIGHT_DIFFERENCES_CM, FootGeometry, PlanLimits
+from dcm_drake.builders.humanoid_walk import WalkSettings
+from dcm_drake.core import terrain
+from dcm_drake.core.footstep_plan import FootGeometry, PlanLimits
 from dcm_drake.core.force_mapping import QpWeights, TaskGains
 
 
@@ -23,23 +27,53 @@ MAX_STEPS = 1000
 SEED_MAX = 2 ** 63 - 1
 
 
-def _mirror(source, name: str, bounds: str):
-    """A plain (non-frozen, real type hints) dataclass with the float fields and defaults of
-    the frozen dataclass ``source``: the YAML section stays in step with it."""
-    fields = []
+def _yaml_type(hint):
+    """The type ``yaml_load_typed`` fills for a field of type ``hint``: a tuple is a list."""
+    if typing.get_origin(hint) is tuple:
+        (item,) = {a for a in typing.get_args(hint) if a is not Ellipsis}
+        return list[item]
+    return hint
+
+
+def _mirror(source, name: str, doc: str, *, names=None, exclude=(), first=()):
+    """A plain (non-frozen, real type hints) dataclass with the fields of the dataclass
+    ``source`` (those in ``names`` if given, none of ``exclude``), their types as YAML
+    types and their defaults: the YAML section stays in step with ``source``. ``first``:
+    ``(name, type, field)`` of fields of its own, before those."""
+    hints = typing.get_type_hints(source)
+    fields = list(first)
     for f in dataclasses.fields(source):
-        fields.append((f.name, float, field(default=float(f.default))))
+        if not f.init or f.name in exclude or (names is not None and f.name not in names):
+            continue
+        hint = _yaml_type(hints[f.name])
+        default = f.default if f.default is not dataclasses.MISSING else f.default_factory()
+        if hint is float:
+            default = float(default)
+        if isinstance(default, (list, tuple)):
+            fields.append((f.name, hint, field(default_factory=functools.partial(list, default))))
+        else:
+            fields.append((f.name, hint, field(default=default)))
+    missing = set(names or ()) - {f[0] for f in fields}
+    if missing:  # pragma: no cover - a renamed field of the source
+        raise TypeError(f"{source.__name__} has no fields {sorted(missing)}")
     cls = dataclasses.make_dataclass(name, fields)
     cls.__module__ = __name__
-    cls.__doc__ = f"Every field of :class:`{source.__module__}.{source.__name__}` ({bounds})."
+    cls.__doc__ = f"{doc} (:class:`{source.__module__}.{source.__name__}`; defaults from it)."
     cls._source = source
     return cls
 
 
-Foot = _mirror(FootGeometry, "Foot", "the plan's foot geometry [m]")
-Limits = _mirror(PlanLimits, "Limits", "the plan's kinematic limits")
-Gains = _mirror(TaskGains, "Gains", "each > 0")
-Weights = _mirror(QpWeights, "Weights", "each >= 0")
+def source_fields(section) -> dict:
+    """The values of a :func:`_mirror` section that are fields of its source, as the source
+    takes them (lists as tuples): ``section._source(**source_fields(section))``."""
+    names = {f.name for f in dataclasses.fields(section._source)}
+    return {k: tuple(v) if isinstance(v, list) else v for k, v in dataclasses.asdict(section).items() if k in names}
+
+
+Foot = _mirror(FootGeometry, "Foot", "The plan's foot geometry [m]")
+Limits = _mirror(PlanLimits, "Limits", "The plan's kinematic limits")
+Gains = _mirror(TaskGains, "Gains", "The task gains, each > 0")
+Weights = _mirror(QpWeights, "Weights", "The QP weights, each >= 0")
 
 
 @dataclass
@@ -47,29 +81,9 @@ class FlatGround:
     """Flat ground at z = 0."""
 
 
-@dataclass
-class Staircase:
-    """Treads whose heights change by ``height_differences`` [m] (default: Fig. 17), the
-    first centred at ``first_tread_x``; :class:`dcm_drake.core.terrain.Staircase`."""
-
-    height_differences: list[float] = field(
-        default_factory=lambda: [h / 100 for h in FIG17_HEIGHT_DIFFERENCES_CM])
-    tread_depth: float = 0.30
-    first_tread_x: float = 0.30
-    width: float = 1.2
-
-
-@dataclass
-class BlockField:
-    """Flat blocks at seeded random heights; :class:`dcm_drake.core.terrain.BlockField`."""
-
-    n_columns: int = 10
-    block_length: float = 0.30
-    block_width: float = 0.19
-    lanes: int = 2
-    height_range: float = 0.05
-    x_start: float = 0.15
-    seed: int = 0
+Staircase = _mirror(terrain.Staircase, "Staircase", "Treads whose heights change by ``height_differences`` [m] "
+                    "(default: Fig. 17), the first centred at ``first_tread_x``", exclude=("floor",))
+BlockField = _mirror(terrain.BlockField, "BlockField", "Flat blocks at seeded random heights", exclude=("floor",))
 
 
 @dataclass
@@ -90,7 +104,7 @@ class TerrainSteps:
     :class:`BlockField` (the terrain's ``plan()``)."""
 
     first_foot: str = "right"
-    step_width: float | None = None  # Staircase only (default 0.19 m)
+    step_width: float | None = None  # Staircase only (null: the default of its plan(), 0.19 m)
     close_feet: bool = True
 
 
@@ -129,22 +143,9 @@ class Timing:
     t_initial_transfer: float = 0.8
 
 
-@dataclass
-class Controller:
-    """The controller part of :class:`dcm_drake.builders.humanoid_walk.WalkSettings`."""
-
-    generator: str = "cds"
-    k_xi: float = 4.0
-    delta_z_vrp: float | None = None
-    g: float = 9.81
-    n_preview: int | None = 4
-    control_period: float = 1e-3
-    start_time: float = 0.5
-    swing_clearance: float = 0.06
-    swing_travel: list[float] = field(default_factory=lambda: [0.15, 0.80])
-    solver: str = "daqp"
-    toe_off: bool = False
-    toe_off_knee_threshold: float = 0.35
+Controller = _mirror(WalkSettings, "Controller", "The controller part of the walk settings", names=(
+    "generator", "k_xi", "delta_z_vrp", "g", "n_preview", "control_period", "start_time", "swing_clearance",
+    "swing_travel", "solver", "toe_off", "toe_off_knee_threshold"))
 
 
 @dataclass
@@ -176,13 +177,10 @@ class Perturbations:
     force_windows: list[ForceWindowSpec] = field(default_factory=list)
 
 
-@dataclass
-class Simulation:
-    duration: float | None = None
-    settle: float = 1.0
-    time_step: float = 1e-3
-    mu: float | None = None
-    log_period: float = 1e-3
+Simulation = _mirror(WalkSettings, "Simulation", "The simulation: its ``duration`` [s] (null: the plan plus "
+                     "``settle``) and the simulation part of the walk settings",
+                     names=("time_step", "mu", "log_period"),
+                     first=(("duration", float | None, field(default=None)), ("settle", float, field(default=1.0))))
 
 
 @dataclass

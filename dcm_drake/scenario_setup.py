@@ -2,7 +2,6 @@
 the footstep plan (its own errors named as scenario keys), the settings, the pushes and
 the duration."""
 
-import dataclasses
 import math
 import re
 
@@ -10,7 +9,8 @@ from dcm_drake.core.footstep_plan import FootGeometry, PlanLimits
 from dcm_drake.core.force_mapping import QpWeights, TaskGains
 from dcm_drake.errors import InvalidInputError
 from dcm_drake.scenario_bounds import _Checker
-from dcm_drake.scenario_schema import BlockField, Footholds, Scenario, Staircase, StraightWalk, TerrainSteps, WalkSetup
+from dcm_drake.scenario_schema import (BlockField, Footholds, Scenario, Staircase, StraightWalk, TerrainSteps, WalkSetup,
+                                       source_fields)
 
 
 _PLAN_FIELDS = (  # FootstepPlan field -> scenario key, for the messages of the plan's validation
@@ -38,15 +38,9 @@ def _plan_error(error: InvalidInputError, scenario: Scenario, where: str) -> Inv
 
 
 def _make_terrain(s: Scenario):
-    from dcm_drake.core import terrain as core
-
-    t = s.terrain
-    if isinstance(t, Staircase):
-        return core.Staircase(height_differences=tuple(t.height_differences), tread_depth=t.tread_depth,
-                              first_tread_x=t.first_tread_x, width=t.width)
-    if isinstance(t, BlockField):
-        return core.BlockField(n_columns=t.n_columns, block_length=t.block_length, block_width=t.block_width,
-                               lanes=t.lanes, height_range=t.height_range, x_start=t.x_start, seed=t.seed)
+    """The core terrain of ``s.terrain`` (``None``: flat ground)."""
+    if isinstance(s.terrain, (Staircase, BlockField)):
+        return s.terrain._source(**source_fields(s.terrain))
     return None
 
 
@@ -56,8 +50,8 @@ def _make_plan(s: Scenario, terrain, where: str):
 
     tm = s.timing
     timing = dict(t_ds=tm.t_ds, alpha_ds_ini=tm.alpha_ds_ini, alpha_ht=tm.alpha_ht,
-                  t_initial_transfer=tm.t_initial_transfer, foot=FootGeometry(**dataclasses.asdict(s.foot)),
-                  limits=PlanLimits(**dataclasses.asdict(s.limits)))
+                  t_initial_transfer=tm.t_initial_transfer, foot=FootGeometry(**source_fields(s.foot)),
+                  limits=PlanLimits(**source_fields(s.limits)))
     p = s.plan
     if isinstance(p, StraightWalk):
         args = dict(first_step_length=p.first_step_length, first_foot=p.first_foot, close_feet=p.close_feet,
@@ -66,10 +60,9 @@ def _make_plan(s: Scenario, terrain, where: str):
             return straight_walk(p.n_steps, p.step_length, p.step_width, **args)
         return on_height_field(terrain.height, p.n_steps, p.step_length, p.step_width, **args)
     if isinstance(p, TerrainSteps):
-        if isinstance(terrain, core.Staircase):
-            width = 0.19 if p.step_width is None else p.step_width
-            return terrain.plan(width, first_foot=p.first_foot, t_step=tm.t_step, close_feet=p.close_feet, **timing)
-        return terrain.plan(first_foot=p.first_foot, t_step=tm.t_step, close_feet=p.close_feet, **timing)
+        # only a Staircase takes a step width (the bounds refuse one on a BlockField); null: its default
+        width = {} if p.step_width is None else {"step_width": p.step_width}
+        return terrain.plan(first_foot=p.first_foot, t_step=tm.t_step, close_feet=p.close_feet, **width, **timing)
     # Footholds: each on the terrain's surface.
     surface = terrain if terrain is not None else core.FlatGround()
     feet = [("initial_left", p.initial_left, "left"), ("initial_right", p.initial_right, "right")]
@@ -114,13 +107,8 @@ def walk_setup(scenario: Scenario, *, where: str = "scenario", robot=None) -> Wa
             raise
         raise _plan_error(error, s, where) from None
     ct, sim = s.controller, s.simulation
-    settings = WalkSettings(
-        generator=ct.generator, k_xi=ct.k_xi, delta_z_vrp=ct.delta_z_vrp, g=ct.g, n_preview=ct.n_preview,
-        control_period=ct.control_period, time_step=sim.time_step, start_time=ct.start_time, mu=sim.mu,
-        swing_clearance=ct.swing_clearance, swing_travel=tuple(ct.swing_travel),
-        weights=QpWeights(**dataclasses.asdict(s.weights)), gains=TaskGains(**dataclasses.asdict(s.gains)),
-        solver=ct.solver, log_period=sim.log_period, toe_off=ct.toe_off,
-        toe_off_knee_threshold=ct.toe_off_knee_threshold)
+    settings = WalkSettings(**source_fields(ct), **source_fields(sim), weights=QpWeights(**source_fields(s.weights)),
+                            gains=TaskGains(**source_fields(s.gains)))
     try:
         check_generator_for_plan(make_generator(ct.generator, 1.0, ct.g), plan)
     except InvalidInputError as error:
