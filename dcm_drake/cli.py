@@ -74,8 +74,8 @@ def _add_common(p: argparse.ArgumentParser, *, plots: str, log: str | None, out:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from dcm_drake.core.generators import GENERATORS
     from dcm_drake.scenario import shipped_scenarios
-    from dcm_drake.scenario_schema import GENERATOR_CHOICES
 
     shipped = [n for n in shipped_scenarios() if n != "pip"]
     parser = _Parser(prog=PROG, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -97,7 +97,7 @@ def build_parser() -> argparse.ArgumentParser:
     g = p.add_argument_group("scenario")
     g.add_argument("--scenario", metavar="FILE.yaml", help="the scenario file (or a shipped name); the same as "
                    "SCENARIO")
-    g.add_argument("--generator", choices=GENERATOR_CHOICES,
+    g.add_argument("--generator", choices=tuple(GENERATORS),
                    help="DCM trajectory generator: disc(ontinuous), cds (continuous double support), "
                    "ht (heel-to-toe) (default: the scenario's controller.generator)")
     g.add_argument("--duration", type=float, metavar="S",

@@ -71,13 +71,18 @@ any input.
 :class:`dcm_drake.experiments.pip.PipScenarioParams`.
 """
 
+from __future__ import annotations
+
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from dcm_drake.errors import InvalidInputError
-from dcm_drake.scenario_bounds import validate_scenario
-from dcm_drake.scenario_schema import Scenario
-from dcm_drake.scenario_setup import walk_setup
-from dcm_drake.scenario_yaml import _one_line, _to_data, apply_override, check_schema, read_yaml
+
+if TYPE_CHECKING:
+    from dcm_drake.scenario_schema import Scenario
+# The schema takes its defaults from the walk's settings (and so imports the walking
+# diagram): the functions below import it when they run, so that finding a shipped
+# scenario (the command line's help) stays quick.
 
 #: The scenario files shipped with the package (the repository's ``scenarios/`` links here).
 SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
@@ -109,6 +114,8 @@ def load_scenario(path: str | Path, overrides=(), *, where: str | None = None) -
     (:func:`apply_override`; ``value`` as it would be written in YAML, parsed). Relative
     paths in the file resolve against its folder; ``robot`` is absolute afterwards.
     """
+    from dcm_drake.scenario_yaml import apply_override, read_yaml
+
     path = Path(path)
     where = str(path) if where is None else where
     data = read_yaml(path, where)
@@ -125,6 +132,11 @@ def scenario_from_data(data, *, where: str = "scenario", base_dir: str | Path | 
     """Validate untyped YAML data (a dict), load it with ``yaml_load_typed`` and check that it
     converts (:func:`walk_setup`). Raises :class:`InvalidInputError` and nothing else."""
     from pydrake.common.yaml import yaml_dump, yaml_load_typed
+
+    from dcm_drake.scenario_bounds import validate_scenario
+    from dcm_drake.scenario_schema import Scenario
+    from dcm_drake.scenario_setup import walk_setup
+    from dcm_drake.scenario_yaml import _one_line, check_schema
 
     if isinstance(data, dict) and "pip" in data:
         raise InvalidInputError(f"{where}: pip", "unknown key: this is a PIP scenario (run it with `dcm-walk pip "
@@ -156,5 +168,8 @@ def dump_scenario(scenario: Scenario) -> str:
     YAML tag). Not ``yaml_dump_typed``: it leaves out an optional field that is ``None``,
     which reads back as the field's default (``controller.n_preview: null`` as 4)."""
     from pydrake.common.yaml import yaml_dump
+
+    from dcm_drake.scenario_schema import Scenario
+    from dcm_drake.scenario_yaml import _to_data
 
     return yaml_dump(_to_data(scenario, Scenario))

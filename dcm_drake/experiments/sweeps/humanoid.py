@@ -9,6 +9,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from dcm_drake.builders.humanoid_walk import WalkSettings
+from dcm_drake.core.footstep_plan import FootstepPlan, straight_walk
 from dcm_drake.errors import InvalidInputError, require_finite, require_positive
 from dcm_drake.experiments.monte_carlo import PreparedRun
 from dcm_drake.experiments.sweeps.common import (_check_push_steps, _clock, _count, _finish_result, _range,
@@ -18,29 +20,26 @@ from dcm_drake.experiments.sweeps.growth import envelope_growth_rate, growth_rat
 
 @dataclass(frozen=True)
 class _HumanoidWalkFields:
-    """The walk of the humanoid sweeps: ``n_steps`` straight steps on flat ground."""
+    """The walk of the humanoid sweeps: ``n_steps`` straight steps on flat ground (the
+    double support, generator and gain of the plan's and the walk's defaults)."""
 
     n_steps: int = 4
     step_length: float = 0.3
     step_width: float = 0.19
     t_step: float = 0.8
-    t_ds: float = 0.2
+    t_ds: float = FootstepPlan.t_ds
     t_initial_transfer: float = 0.6
     start_time: float = 0.1
-    generator: str = "cds"
-    k_xi: float = 4.0
+    generator: str = WalkSettings.generator
+    k_xi: float = WalkSettings.k_xi
     log_period: float = 0.02  # the sweeps need no 1 kHz logs (no foot-force jumps)
     divergence: float = 0.3  # [m] DCM error at which a run ends as diverged
 
     def plan(self):
-        from dcm_drake.core.footstep_plan import straight_walk
-
         return straight_walk(self.n_steps, self.step_length, self.step_width, t_step=self.t_step, t_ds=self.t_ds,
                              t_initial_transfer=self.t_initial_transfer)
 
     def settings(self, **changes):
-        from dcm_drake.builders.humanoid_walk import WalkSettings
-
         return WalkSettings(generator=self.generator, k_xi=self.k_xi, start_time=self.start_time,
                             log_period=self.log_period, **changes)
 
