@@ -14,13 +14,14 @@ from typing import Union
 
 from dcm_drake.builders.humanoid_walk import WalkSettings
 from dcm_drake.core import terrain
-from dcm_drake.core.generators import GENERATORS
 from dcm_drake.core.footstep_plan import FootGeometry, PlanLimits
 from dcm_drake.core.force_mapping import QpWeights, TaskGains
+from dcm_drake.core.generators import GENERATORS
+from dcm_drake.systems.qp_solvers import BACKENDS
 
 
 GENERATOR_CHOICES = tuple(GENERATORS)
-SOLVER_CHOICES = ("daqp", "osqp", "clarabel", "proxqp")
+SOLVER_CHOICES = BACKENDS
 SIDES = ("left", "right")
 MU_MAX = 2.0
 MAX_STEPS = 1000
