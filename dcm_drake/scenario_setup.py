@@ -9,8 +9,8 @@ from dcm_drake.core.footstep_plan import FootGeometry, PlanLimits
 from dcm_drake.core.force_mapping import QpWeights, TaskGains
 from dcm_drake.errors import InvalidInputError
 from dcm_drake.scenario_bounds import _Checker
-from dcm_drake.scenario_schema import (BlockField, Footholds, Scenario, Staircase, StraightWalk, TerrainSteps, WalkSetup,
-                                       source_fields)
+from dcm_drake.scenario_schema import (BlockField, Footholds, Scenario, Staircase, StraightWalk, TerrainSteps,
+                                       WalkSetup, source_fields)
 
 
 _PLAN_FIELDS = (  # FootstepPlan field -> scenario key, for the messages of the plan's validation

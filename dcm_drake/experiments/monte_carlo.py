@@ -60,6 +60,11 @@ class PreparedRun:
     simulator: object
     finish: Callable
 
+    def run_to(self, final_time: float) -> dict:
+        """Simulate to ``final_time`` and finish: the run's result."""
+        self.simulator.AdvanceTo(final_time)
+        return self.finish(self.simulator.get_context())
+
 
 def run_scenario(scenario, seed: int) -> dict:
     """The sweep function: one run of ``scenario`` with ``seed`` (pure). A run that raises

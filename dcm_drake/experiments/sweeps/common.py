@@ -48,6 +48,23 @@ def sample_push(rng: np.random.Generator, impulse_range, windows) -> dict:
     return {"impulse_Ns": magnitude, "direction_deg": direction, "time_s": float(min(t, windows[k][1]))}
 
 
+def sample_model_errors(rng: np.random.Generator, d_m_range, com_offset_max: float, k_f_ratio_range,
+                        k_f_crit) -> dict:
+    """One draw of the three model errors of Section VI: the mass error ``d_m`` uniform over
+    ``d_m_range``; a CoM offset in a uniform direction, its length uniform in
+    ``[0, com_offset_max]``; the lag's ``k_f / k_f,crit`` log-uniform over
+    ``k_f_ratio_range`` (``None``: no lag; ``k_f_crit()`` gives ``k_f,crit``)."""
+    d_m = float(rng.uniform(*d_m_range))
+    direction = rng.normal(size=3)
+    direction /= max(np.linalg.norm(direction), 1e-12)
+    offset = float(rng.uniform(0.0, com_offset_max)) * direction
+    if k_f_ratio_range is None:
+        return {"d_m": d_m, "com_offset_m": offset.tolist(), "k_f": None, "k_f_ratio": None}
+    lo, hi = np.log(k_f_ratio_range)
+    ratio = float(np.exp(rng.uniform(lo, hi)))
+    return {"d_m": d_m, "com_offset_m": offset.tolist(), "k_f": ratio * k_f_crit(), "k_f_ratio": ratio}
+
+
 def horizontal(direction_deg: float) -> np.ndarray:
     a = math.radians(direction_deg)
     return np.array([math.cos(a), math.sin(a), 0.0])

@@ -14,7 +14,7 @@ from dcm_drake.core.footstep_plan import FootstepPlan, straight_walk
 from dcm_drake.errors import InvalidInputError, require_finite, require_positive
 from dcm_drake.experiments.monte_carlo import PreparedRun
 from dcm_drake.experiments.sweeps.common import (_check_push_steps, _clock, _count, _finish_result, _range,
-                                                 _since, _single_supports, horizontal, sample_push)
+                                                 _since, _single_supports, horizontal, sample_model_errors, sample_push)
 from dcm_drake.experiments.sweeps.growth import envelope_growth_rate, growth_rate_closed_form
 
 
@@ -232,9 +232,7 @@ class HumanoidPushSweep(_HumanoidWalkFields):
         return PreparedRun(simulator, finish)
 
     def run(self, seed: int) -> dict:
-        prepared = self.prepare(seed)
-        prepared.simulator.AdvanceTo(self.final_time)
-        return prepared.finish(prepared.simulator.get_context())
+        return self.prepare(seed).run_to(self.final_time)
 
 
 @dataclass(frozen=True)
@@ -296,16 +294,8 @@ class HumanoidModelErrorSweep(_HumanoidWalkFields):
         return kf_crit_stab(self.k_xi, self.b)
 
     def sample(self, seed: int) -> dict:
-        rng = np.random.default_rng(seed)
-        d_m = float(rng.uniform(*self.d_m_range))
-        direction = rng.normal(size=3)
-        direction /= max(np.linalg.norm(direction), 1e-12)
-        offset = float(rng.uniform(0.0, self.com_offset_max)) * direction
-        if self.k_f_ratio_range is None:
-            return {"d_m": d_m, "com_offset_m": offset.tolist(), "k_f": None, "k_f_ratio": None}
-        lo, hi = np.log(self.k_f_ratio_range)
-        ratio = float(np.exp(rng.uniform(lo, hi)))
-        return {"d_m": d_m, "com_offset_m": offset.tolist(), "k_f": ratio * self.k_f_crit, "k_f_ratio": ratio}
+        return sample_model_errors(np.random.default_rng(seed), self.d_m_range, self.com_offset_max,
+                                   self.k_f_ratio_range, lambda: self.k_f_crit)
 
     def predicted_dcm_error(self, params: dict, b: float, g: float) -> np.ndarray:
         """(40) + (43): the stationary error of the true DCM, ``xi - xi_d``."""
@@ -354,9 +344,7 @@ class HumanoidModelErrorSweep(_HumanoidWalkFields):
         return self.run_params(self.sample(seed))
 
     def run_params(self, params: dict) -> dict:
-        prepared = self.prepare_params(params)
-        prepared.simulator.AdvanceTo(self.final_time)
-        return prepared.finish(prepared.simulator.get_context())
+        return self.prepare_params(params).run_to(self.final_time)
 
 
 @dataclass(frozen=True)

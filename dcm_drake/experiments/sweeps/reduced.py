@@ -9,7 +9,7 @@ import numpy as np
 
 from dcm_drake.errors import InvalidInputError, require_finite, require_positive
 from dcm_drake.experiments.monte_carlo import PreparedRun
-from dcm_drake.experiments.sweeps.common import _clock, _count, _finish_result, _range
+from dcm_drake.experiments.sweeps.common import _clock, _count, _finish_result, _range, sample_model_errors
 from dcm_drake.experiments.sweeps.growth import envelope_growth_rate, growth_rate_closed_form
 
 
@@ -79,14 +79,8 @@ class ReducedModelErrorSweep:
         return self.horizon
 
     def sample(self, seed: int) -> dict:
-        rng = np.random.default_rng(seed)
-        d_m = float(rng.uniform(*self.d_m_range))
-        direction = rng.normal(size=3)
-        direction /= max(np.linalg.norm(direction), 1e-12)
-        offset = float(rng.uniform(0.0, self.com_offset_max)) * direction
-        lo, hi = np.log(self.k_f_ratio_range)
-        ratio = float(np.exp(rng.uniform(lo, hi)))
-        return {"d_m": d_m, "com_offset_m": offset.tolist(), "k_f": ratio * self.k_f_crit, "k_f_ratio": ratio}
+        return sample_model_errors(np.random.default_rng(seed), self.d_m_range, self.com_offset_max,
+                                   self.k_f_ratio_range, lambda: self.k_f_crit)
 
     def prepare(self, seed: int) -> PreparedRun:
         from pydrake.systems.analysis import Simulator
@@ -124,6 +118,4 @@ class ReducedModelErrorSweep:
         return PreparedRun(simulator, finish)
 
     def run(self, seed: int) -> dict:
-        prepared = self.prepare(seed)
-        prepared.simulator.AdvanceTo(self.final_time)
-        return prepared.finish(prepared.simulator.get_context())
+        return self.prepare(seed).run_to(self.final_time)
