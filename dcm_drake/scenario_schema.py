@@ -14,7 +14,7 @@ from typing import Union
 
 from dcm_drake.builders.humanoid_walk import WalkSettings
 from dcm_drake.core import terrain
-from dcm_drake.core.footstep_plan import FootGeometry, PlanLimits
+from dcm_drake.core.footstep_plan import FootGeometry, FootstepPlan, PlanLimits
 from dcm_drake.core.force_mapping import QpWeights, TaskGains
 from dcm_drake.core.generators import GENERATORS
 from dcm_drake.systems.qp_solvers import BACKENDS
@@ -134,15 +134,9 @@ class Footholds:
     _required = ("initial_left", "initial_right", "steps")
 
 
-@dataclass
-class Timing:
-    """Step timing (:class:`dcm_drake.core.footstep_plan.FootstepPlan`)."""
-
-    t_step: float = 0.8
-    t_ds: float = 0.2
-    alpha_ds_ini: float = 0.5
-    alpha_ht: float = 0.5
-    t_initial_transfer: float = 0.8
+Timing = _mirror(FootstepPlan, "Timing", "Step timing: ``t_step`` [s] (each step's duration) and the plan's timing",
+                 names=("t_ds", "alpha_ds_ini", "alpha_ht", "t_initial_transfer"),
+                 first=(("t_step", float, field(default=0.8)),))
 
 
 Controller = _mirror(WalkSettings, "Controller", "The controller part of the walk settings", names=(

@@ -49,8 +49,7 @@ def _make_plan(s: Scenario, terrain, where: str):
     from dcm_drake.core.footstep_plan import Foothold, FootstepPlan, on_height_field, straight_walk
 
     tm = s.timing
-    timing = dict(t_ds=tm.t_ds, alpha_ds_ini=tm.alpha_ds_ini, alpha_ht=tm.alpha_ht,
-                  t_initial_transfer=tm.t_initial_transfer, foot=FootGeometry(**source_fields(s.foot)),
+    timing = dict(**source_fields(tm), foot=FootGeometry(**source_fields(s.foot)),
                   limits=PlanLimits(**source_fields(s.limits)))
     p = s.plan
     if isinstance(p, StraightWalk):
