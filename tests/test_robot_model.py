@@ -476,6 +476,8 @@ def test_load_wrong_type(tmp_path):
         load_robot_config(_variant(tmp_path, "[0.11, -0.05, 0.0]", "[0.11, -0.05]"))
     with pytest.raises(InvalidInputError, match=r"knee_joints\.left.*string"):
         load_robot_config(_variant(tmp_path, "left: l_knee", "left: [l_knee]"))
+    with pytest.raises(InvalidInputError, match=r"nominal_posture\.r_elbow.*number"):
+        load_robot_config(_variant(tmp_path, "  r_elbow: -0.30\n", "  r_elbow: bent\n"))
 
 
 def test_load_missing_file_and_key(tmp_path):
