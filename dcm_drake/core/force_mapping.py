@@ -46,6 +46,16 @@ from dcm_drake.core.contact_wrenches import skew
 from dcm_drake.errors import InvalidInputError, require_finite
 
 
+def _require_nonnegative_fields(params) -> None:
+    """Every field of ``params`` finite and >= 0 (named ``Class.field`` in the error)."""
+    name = type(params).__name__
+    for f in fields(params):
+        v = getattr(params, f.name)
+        require_finite(f"{name}.{f.name}", v)
+        if v < 0:
+            raise InvalidInputError(f"{name}.{f.name}", "must be >= 0", v)
+
+
 @dataclass(frozen=True)
 class QpWeights:
     """Task weights of the force-mapping QP (costs are ``w ||residual||^2``)."""
@@ -64,11 +74,7 @@ class QpWeights:
     rho: float = 1e-6
 
     def __post_init__(self):
-        for f in fields(self):
-            v = getattr(self, f.name)
-            require_finite(f"QpWeights.{f.name}", v)
-            if v < 0:
-                raise InvalidInputError(f"QpWeights.{f.name}", "must be >= 0", v)
+        _require_nonnegative_fields(self)
 
 
 @dataclass(frozen=True)
@@ -89,11 +95,7 @@ class TaskGains:
     contact_kd: float = 20.0  # stance sole: J v_dot + Jdot v = -K_c V  [1/s]
 
     def __post_init__(self):
-        for f in fields(self):
-            v = getattr(self, f.name)
-            require_finite(f"TaskGains.{f.name}", v)
-            if v < 0:
-                raise InvalidInputError(f"TaskGains.{f.name}", "must be >= 0", v)
+        _require_nonnegative_fields(self)
 
 
 @dataclass

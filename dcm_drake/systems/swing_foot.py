@@ -9,6 +9,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.math import RollPitchYaw
 from pydrake.systems.framework import EventStatus, LeafSystem, ValueProducer
 
+from dcm_drake.core.immutable import shared_on_copy
 from dcm_drake.core.footstep_plan import Side
 from dcm_drake.core.swing_trajectory import SwingSample, SwingTrajectory
 from dcm_drake.core.walking_phases import Phase
@@ -18,16 +19,13 @@ from dcm_drake.systems.walking_state_machine import SupportState
 _LATCH = 7  # step of the latched liftoff, sole position (3), roll, pitch, yaw
 
 
+@shared_on_copy
 @dataclass(frozen=True)
 class SwingReference:
     """Desired sole motion of the swing foot ``side`` at the current time."""
 
     side: Side
     sample: SwingSample
-
-    def __deepcopy__(self, memo):
-        return self  # immutable: Drake's copies of abstract values may share it
-
 
 class SwingFootTrajectory(LeafSystem):
     """Inputs ``support`` (abstract :class:`SupportState`) and ``plant_state``. Outputs

@@ -29,6 +29,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import EventStatus, LeafSystem, ValueProducer
 
+from dcm_drake.core.immutable import shared_on_copy
 from dcm_drake.core.footstep_plan import FootGeometry, Foothold, FootstepPlan, Side
 from dcm_drake.core.preview import DEFAULT_PREVIEW, PreviewWindow, check_preview, preview_window
 from dcm_drake.core.walking_phases import Phase
@@ -38,14 +39,11 @@ TRANSITION_TOLERANCE = 1e-9
 """A phase ends at the first tick whose time in phase reaches its duration minus this."""
 
 
+@shared_on_copy
 @dataclass(frozen=True)
 class WalkingState:
     """``step``: ``k`` in ``SS_k`` / ``DS_k`` and in the initial transfer that prepares
     ``SS_k``; the number of completed steps in a stance."""
-
-    def __deepcopy__(self, memo):
-        return self  # immutable: Drake's copies of abstract values may share it
-
 
     phase: Phase
     step: int
@@ -68,6 +66,7 @@ class WalkingState:
         return math.inf
 
 
+@shared_on_copy
 @dataclass(frozen=True)
 class SupportState:
     """Which feet support the robot and where, for the swing, contact and QP systems.
@@ -76,10 +75,6 @@ class SupportState:
     off). ``swing_target``: where the swing foot lands (from the current plan, so an
     adjusted step is followed at once).
     """
-
-    def __deepcopy__(self, memo):
-        return self  # immutable: Drake's copies of abstract values may share it
-
 
     phase: Phase
     step: int
