@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, strategies as st
+from hypothesis import assume, given, strategies as st
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantValueSource, ConstantVectorSource
@@ -68,8 +68,7 @@ def test_unilateral_rule_command_above_the_com_gives_free_fall():
 
 @given(vec, vec, vec)
 def test_projection_properties(com, foot, command):
-    if np.linalg.norm(foot - com) < 1e-3:
-        return
+    assume(np.linalg.norm(foot - com) >= 1e-3)  # a foot at the CoM has no leg direction (hand case above)
     f = pip.project_ecmp(com, command, foot)
     u = (foot - com) / np.linalg.norm(foot - com)
     d = f - com

@@ -222,7 +222,7 @@ def test_cli_sweep_bad_input_exits_2_naming_the_option(argv, option, capsys, mon
     monkeypatch.setattr(mc, "dask_available", lambda: True)
     assert main(["sweep", *argv]) == 2
     err = capsys.readouterr().err
-    assert option in err and "must" in err or "is only" in err
+    assert option in err and ("must" in err or "is only" in err), err
 
 
 def test_cli_sweep_dask_missing_exits_2(capsys, monkeypatch):
