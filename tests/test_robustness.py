@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from dcm_drake.core import dcm
 from dcm_drake.core import robustness as closed
 from dcm_drake.errors import InvalidInputError
 from dcm_drake.experiments import robustness as exp
@@ -25,10 +26,28 @@ def eig(A):
 
 
 # --------------------------------------------------------------------------- closed forms
+def loop_matrix(k_xi, b):
+    """The nominal closed loop's 6x6 matrix in ``[x, xi]`` built column by column from the
+    equations it is made of: the CoM follows the DCM, (4) ``x_dot = (xi - x) / b``; the DCM
+    obeys (15) ``xi_dot = (xi - r_vrp) / b`` with the VRP of the tracking law (32) for a
+    constant reference. The loop is linear and the reference enters only through a
+    constant, so column ``j`` is ``f(e_j) - f(0)``."""
+    xi_d = np.array([0.1, -0.05, 0.8])
+
+    def f(z):
+        x, xi = z[:3], z[3:]
+        vrp = dcm.dcm_tracking_vrp(xi, xi_d, np.zeros(3), k_xi, b)
+        return np.concatenate([dcm.com_velocity_from_dcm(x, xi, b), dcm.dcm_velocity(xi, vrp, b)])
+
+    f0 = f(np.zeros(6))
+    return np.column_stack([f(e) - f0 for e in np.eye(6)])
+
+
 @pytest.mark.parametrize("k", [0.3, 1.0, 2.0, 5.0, 10.0, 40.0])
-def test_nominal_eigenvalues_are_those_of_matrix_33(k):
-    assert exp.match_eigenvalues(eig(closed.nominal_matrix(k, B)), closed.nominal_eigenvalues(k, B)) < 1e-12
-    assert np.allclose(sorted(closed.nominal_eigenvalues(k, B).real), sorted([-1 / B] * 3 + [-k] * 3))
+def test_nominal_eigenvalues_are_those_of_the_loop_built_from_4_15_32(k):
+    A = loop_matrix(k, B)
+    np.testing.assert_allclose(A, closed.nominal_matrix(k, B), rtol=1e-12, atol=1e-12 * np.abs(A).max())
+    assert exp.match_eigenvalues(eig(A), closed.nominal_eigenvalues(k, B)) < 1e-12 * np.abs(eig(A)).max()
 
 
 @pytest.mark.parametrize("k", [0.3, 1.0, 2.0, 5.0, 10.0, 40.0])
@@ -51,24 +70,57 @@ def test_kf_crit_stab_eq46_is_the_stability_boundary_of_matrix_45(k):
     assert closed.k_xi_max_stable(kc, B) == pytest.approx(k, rel=1e-12)
 
 
+def kf_double_root(k_xi, b):
+    """``k_f`` at which the per-axis characteristic polynomial of (45),
+    ``p(s) = s^3 + k_f s^2 + k_f c s + k_f k_xi / b`` (``c = k_xi + 1/b``), has a double
+    root, derived without the discriminant: ``p = (s - s0)^2 (s - s1)`` gives
+    ``k_f = -(2 s0 + s1)``, ``k_f c = s0^2 + 2 s0 s1``, ``k_f k_xi / b = -s0^2 s1``;
+    eliminating ``s1`` and ``k_f``: ``s0^2 + 2 c s0 + 3 k_xi / b = 0`` and
+    ``k_f = -3 s0^2 / (c + 2 s0)``. With ``r = sqrt(c^2 - 3 k_xi / b)`` (> 0 for every gain)
+    only ``s0 = -c - r`` gives ``k_f > 0``: ``k_f = 3 (c + r)^2 / (c + 2 r)``, at the double
+    root ``s0``. Regular at ``k_xi b = 1``, where (47) is 0/0. Returns ``(k_f, s0)``."""
+    c = k_xi + 1.0 / b
+    r = math.sqrt(c * c - 3.0 * k_xi / b)
+    return 3.0 * (c + r) ** 2 / (c + 2.0 * r), -c - r
+
+
+def axis_eigenvalues(A):
+    """Eigenvalues of one axis of a 3-D matrix stacked per quantity (x, y, z decouple)."""
+    return np.linalg.eigvals(A[::3, ::3])
+
+
 @pytest.mark.parametrize("k", [0.3, 1.0, 2.0, 3.0, 5.0, 10.0, 40.0])
 def test_kf_crit_imag_eq47_is_the_double_eigenvalue_of_matrix_45(k):
     kc = closed.kf_crit_imag(k, B)
+    expected, s0 = kf_double_root(k, B)
+    assert kc == pytest.approx(expected, rel=1e-12)
+    assert closed.kf_crit_imag_printed(k, B) == pytest.approx(expected, rel=1e-12)  # (47) as printed is right
     assert kc > closed.kf_crit_stab(k, B)
-    assert kc == pytest.approx(closed.kf_crit_imag_printed(k, B), rel=1e-12)  # the printed form, far from d = 1
-    assert closed.force_lag_discriminant(k, B, kc) == pytest.approx(0.0, abs=1e-9 * (kc * B) ** 4)
-    below = np.roots(closed.force_lag_characteristic_polynomial(k, B, kc * (1 - 1e-6)))
-    above = np.roots(closed.force_lag_characteristic_polynomial(k, B, kc * (1 + 1e-6)))
-    assert np.abs(below.imag).max() > 1e-3 * np.abs(below).max() * math.sqrt(1e-6)
+    # (45) at k_f = k_f,crit,imag has the double eigenvalue s0 (split by ~sqrt(eps) |s0| numerically) ...
+    ev = axis_eigenvalues(closed.force_lag_matrix(k, B, kc, M))
+    assert np.sort(np.abs(ev - s0))[1] < 1e-6 * abs(s0)
+    # ... a complex pair just below it, three distinct real eigenvalues just above it.
+    below = axis_eigenvalues(closed.force_lag_matrix(k, B, kc * (1 - 1e-6), M))
+    above = axis_eigenvalues(closed.force_lag_matrix(k, B, kc * (1 + 1e-6), M))
+    assert np.abs(below.imag).max() > 0.1 * math.sqrt(1e-6) * abs(s0)
     assert np.all(above.imag == 0.0)
 
 
-def test_eq48_w_squared_is_a_quarter_of_the_discriminant_radicand():
-    for d in np.linspace(0.01, 6.0, 37):
-        big_b = (1 + d) * (2 - d) * (1 - 2 * d)
-        assert big_b == pytest.approx(2 - 3 * d - 3 * d ** 2 + 2 * d ** 3, abs=1e-12)
-        w2 = 1 - 3 * d + 6 * d ** 2 - 7 * d ** 3 + 6 * d ** 4 - 3 * d ** 5 + d ** 6
-        assert big_b ** 2 + 27 * d ** 2 * (1 - d) ** 2 == pytest.approx(4 * w2, rel=1e-12)
+def cubic_discriminant(a, b, c, d):
+    """The discriminant of ``a s^3 + b s^2 + c s + d`` (the textbook formula)."""
+    return 18 * a * b * c * d - 4 * b ** 3 * d + b ** 2 * c ** 2 - 4 * a * c ** 3 - 27 * a ** 2 * d ** 2
+
+
+@pytest.mark.parametrize("k", [0.3, 1.0, 3.0, 10.0])
+@pytest.mark.parametrize("k_f_scale", [0.2, 0.9, 1.1, 30.0])
+def test_discriminant_behind_eq47_48_is_that_of_the_characteristic_polynomial_of_45(k, k_f_scale):
+    """The discriminant of (45)'s characteristic polynomial (from the matrix, numerically) in
+    ``sigma = b s``: ``Delta_sigma = b^6 Delta_s``; its sign tells complex eigenvalues apart."""
+    k_f = k_f_scale * closed.kf_crit_imag(k, B)
+    A = closed.force_lag_matrix(k, B, k_f, M)
+    delta_s = cubic_discriminant(*np.poly(A[::3, ::3]))
+    assert closed.force_lag_discriminant(k, B, k_f) == pytest.approx(B ** 6 * delta_s, rel=1e-8)
+    assert (delta_s < 0) == (np.abs(axis_eigenvalues(A).imag).max() > 0) == (k_f_scale < 1)
 
 
 def test_kf_crit_imag_at_unit_gain_raises_and_is_continuous_around_it():
@@ -77,9 +129,11 @@ def test_kf_crit_imag_at_unit_gain_raises_and_is_continuous_around_it():
     with pytest.raises(InvalidInputError, match="k_xi"):
         closed.kf_crit_imag_printed(1.0 / B, B)
     limit = 27.0 / (4.0 * B)
+    assert kf_double_root(1.0 / B, B)[0] == pytest.approx(limit, rel=1e-14)  # the limit, from the double root
     for eps in (1e-11, 1e-8, 1e-5):
         for s in (-1, 1):
             k = (1 + s * eps) / B
+            assert closed.kf_crit_imag(k, B) == pytest.approx(kf_double_root(k, B)[0], rel=1e-13)
             assert closed.kf_crit_imag(k, B) == pytest.approx(limit, rel=3 * eps + 1e-14)
             assert closed.force_lag_discriminant(k, B, closed.kf_crit_imag(k, B)) == pytest.approx(0, abs=1e-8)
     # Evaluated as printed, (47) cancels near d = 1 (relative error ~ eps / (1 - d)^2).
@@ -99,8 +153,9 @@ def test_eq51_are_the_eigenvalues_of_matrix_50(k, d_m):
 def test_dm_crit_imag_eq52_is_the_double_eigenvalue_of_eq51(k):
     dc = closed.dm_crit_imag(k, B)
     assert -1.0 < dc <= 0.0
-    assert np.abs(closed.mass_error_eigenvalues(k, B, dc - 1e-6).imag).max() > 0
-    assert np.all(closed.mass_error_eigenvalues(k, B, dc + 1e-6).imag == 0)
+    # the eigenvalues of the matrix (50), not the closed form (51): complex below, real above
+    assert np.abs(axis_eigenvalues(closed.mass_error_matrix(k, B, dc - 1e-6)).imag).max() > 1e-4
+    assert np.all(axis_eigenvalues(closed.mass_error_matrix(k, B, dc + 1e-6)).imag == 0)
     assert closed.dm_crit_imag(1.0 / B, B) == pytest.approx(0.0, abs=1e-15)  # maximum at k_xi = 1/b
 
 
@@ -113,7 +168,6 @@ def test_stationary_errors_40_43_are_the_steady_states_of_39_42(rng):
     # (39): CoM error input matrix [[0, 0], [-k I, -(k b + 1) I]]
     z = np.linalg.solve(A, -(feed + np.block([[O, O], [-k * I, -(k * B + 1) * I]]) @ np.r_[dx, dxd]))
     np.testing.assert_allclose(z[3:] - xi_d, closed.stationary_error_com_offset(dx, k, B, dxd), atol=1e-12)
-    np.testing.assert_allclose(closed.stationary_error_com_offset(dx, k, B), -dx)
     # (42): force input matrix [0; b/m I]
     z = np.linalg.solve(A, -(feed + np.r_[np.zeros(3), B / M * df]))
     np.testing.assert_allclose(z[3:] - xi_d, closed.stationary_error_force(df, M, k, B), atol=1e-12)
@@ -127,6 +181,8 @@ def test_closed_forms_reject_bad_input():
             closed.dm_crit_imag(2.0, bad)
         with pytest.raises(InvalidInputError, match="k_f"):
             closed.force_lag_matrix(2.0, B, bad, M)
+    with pytest.raises(InvalidInputError, match="d_m"):
+        closed.stationary_error_gravity_compensation(-1.0, 2.0, B)
 
 
 # --------------------------------------------------------------------------- Drake
@@ -153,8 +209,10 @@ def test_linearized_force_lag_loop_is_45(case):
 
 def test_bisected_kf_crit_stab_and_imag_match_46_47(case):
     k = case.k_xi
-    assert case.kf_crit_stab.value == pytest.approx(closed.kf_crit_stab(k, B), rel=1e-6)
-    assert case.kf_crit_imag.value == pytest.approx(closed.kf_crit_imag(k, B), rel=1e-6)
+    # The bracket is 1e-12 wide; the imaginary-part threshold moves k_f,crit,imag by ~2e-12
+    # (experiments.robustness docstring; measured 1.7e-12, 1.9e-12).
+    assert case.kf_crit_stab.value == pytest.approx(closed.kf_crit_stab(k, B), rel=1e-11)
+    assert case.kf_crit_imag.value == pytest.approx(closed.kf_crit_imag(k, B), rel=1e-10)
     for bis in (case.kf_crit_stab, case.kf_crit_imag):
         assert bis.hi / bis.lo - 1 < 1e-9  # the bracket is far tighter than the tolerance
 
@@ -177,14 +235,17 @@ def test_linearized_mass_error_loop_is_50_with_eigenvalues_51(case):
 
 
 def test_bisected_dm_crit_imag_matches_52(case):
-    assert case.dm_crit_imag.value == pytest.approx(closed.dm_crit_imag(case.k_xi, B), rel=1e-6)
+    # the threshold's shift tau^2 / alpha is <= 4e-10 of d_m,crit,imag (measured 2.8e-11, 7.0e-11)
+    assert case.dm_crit_imag.value == pytest.approx(closed.dm_crit_imag(case.k_xi, B), rel=1e-9)
 
 
 def test_simulated_stationary_errors_match_40_43(case):
     k = case.k_xi
-    np.testing.assert_allclose(case.error_com_offset, -np.asarray(exp.COM_OFFSET), atol=1e-6)
-    np.testing.assert_allclose(case.error_force, B * np.asarray(exp.FORCE) / (M * k), atol=1e-6)
-    np.testing.assert_allclose(case.error_force, closed.stationary_error_force(exp.FORCE, M, k, B), atol=1e-9)
+    # Simulated for 25 slowest time constants: the transient is e^-25 ~ 1e-11 of the error (cm),
+    # the integrator's accuracy 1e-9 relative (measured differences <= 7e-13 m).
+    np.testing.assert_allclose(case.error_com_offset, -np.asarray(exp.COM_OFFSET), atol=1e-11)
+    np.testing.assert_allclose(case.error_force, B * np.asarray(exp.FORCE) / (M * k), atol=1e-11)
+    np.testing.assert_allclose(case.error_force, closed.stationary_error_force(exp.FORCE, M, k, B), atol=1e-11)
     # Not settled yet after one DCM time constant: the simulation is not a copy of the formula.
     early = exp.simulate_dcm_error(k, force=exp.FORCE, t_end=1.0 / k)
     assert np.abs(early - case.error_force).max() > 0.3 * np.abs(case.error_force).max()
@@ -225,27 +286,56 @@ def test_script_writes_json_and_figures(tmp_path):
     assert sorted(round(e[0], 8) for e in c["eig_nominal"]) == sorted([round(-1 / B, 8)] * 3 + [-2.0] * 3)
     for key in ("kf_crit_stab", "kf_crit_imag", "dm_crit_imag"):
         assert set(c[key]) == {"linearized", "formula"}
-        assert c[key]["linearized"] == pytest.approx(c[key]["formula"], rel=1e-6)
+        assert c[key]["linearized"] == pytest.approx(c[key]["formula"], rel=1e-9)
     assert c["kf_crit_stab"]["formula"] == pytest.approx(closed.kf_crit_stab(2.0, B), rel=1e-12)
     for key in ("stationary_error_com_offset", "stationary_error_force"):
         assert set(c[key]) == {"simulated", "formula"}
         assert len(c[key]["simulated"]) == 3 and len(c[key]["formula"]) == 3
-        np.testing.assert_allclose(c[key]["simulated"], c[key]["formula"], atol=1e-6)
+        np.testing.assert_allclose(c[key]["simulated"], c[key]["formula"], atol=1e-11)
     for name in ("fig11.png", "fig12.png"):
         assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-def test_gravity_compensation_error_is_43_with_the_estimated_mass_in_the_spring():
-    """m_hat = (1 + d_m) m leaves d_m m g unaccounted for against the spring m_hat k_xi / b:
-    the same error whatever m, zero for d_m = 0, above the reference for d_m > 0."""
-    k, b, g = 4.0, 0.29, 9.81
-    for d_m in (-0.3, 0.0, 0.25):
-        e = closed.stationary_error_gravity_compensation(d_m, k, b, g)
-        for m in (1.0, 70.0):
-            np.testing.assert_allclose(e, closed.stationary_error_force([0, 0, d_m * m * g], (1 + d_m) * m, k, b),
-                                       rtol=1e-14, atol=1e-16)
-        assert e[0] == e[1] == 0.0 and np.sign(e[2]) == np.sign(d_m)
-    np.testing.assert_allclose(closed.stationary_error_gravity_compensation(0.25, k, b, g)[2],
-                               0.25 * g * b / (1.25 * k), rtol=1e-15)
-    with pytest.raises(InvalidInputError, match="d_m"):
-        closed.stationary_error_gravity_compensation(-1.0, k, b)
+@pytest.mark.parametrize("d_m", [-0.3, 0.0, 0.25])
+@pytest.mark.parametrize("mass", [1.0, 70.0])
+def test_gravity_compensation_error_43_is_where_a_point_mass_under_gravity_comes_to_rest(d_m, mass):
+    """The controller with the mass estimate m_hat = (1 + d_m) m (49) commands the external
+    force (34), its gravity compensation m_hat g included; the point mass of the true mass
+    feels that force and its weight -m g. Simulated to rest (the slowest mode of (50) decays
+    at about 2.6 1/s here; 14 s leave e^-36 of the initial 0.3 m), the true DCM's error is
+    (43) with the unaccounted force d_m m g and the spring m_hat k_xi / b: the same for every m."""
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import Adder, ConstantVectorSource
+
+    from dcm_drake.systems.dcm_controller import DcmController
+    from dcm_drake.systems.point_mass import PointMass
+
+    k, dz, g = 4.0, 0.8, 9.81
+    b = math.sqrt(dz / g)
+    xi_d = np.array([0.1, -0.05, dz])
+    builder = DiagramBuilder()
+    controller = builder.AddSystem(DcmController(k, dz, (1.0 + d_m) * mass, g))
+    plant = builder.AddSystem(PointMass(mass))
+    weight = builder.AddSystem(ConstantVectorSource([0.0, 0.0, -mass * g]))
+    total = builder.AddSystem(Adder(2, 3))
+    for name, value in (("dcm_desired", xi_d), ("dcm_velocity_desired", np.zeros(3))):
+        builder.Connect(builder.AddSystem(ConstantVectorSource(value)).get_output_port(),
+                        controller.GetInputPort(name))
+    builder.Connect(plant.GetOutputPort("com_position"), controller.GetInputPort("com_position"))
+    builder.Connect(plant.GetOutputPort("com_velocity"), controller.GetInputPort("com_velocity"))
+    builder.Connect(controller.GetOutputPort("force_external_desired"), total.get_input_port(0))
+    builder.Connect(weight.get_output_port(), total.get_input_port(1))
+    builder.Connect(total.get_output_port(), plant.GetInputPort("force"))
+    diagram = builder.Build()
+    simulator = Simulator(diagram)
+    context = simulator.get_mutable_context()
+    plant.set_com(plant.GetMyMutableContextFromRoot(context), xi_d)  # at rest on the reference
+    simulator.get_mutable_integrator().set_target_accuracy(1e-10)
+    simulator.AdvanceTo(14.0)
+    x = plant.GetMyContextFromRoot(context).get_continuous_state_vector().CopyToVector()
+    error = x[:3] + b * x[3:] - xi_d  # the true DCM (3)
+    np.testing.assert_allclose(error, closed.stationary_error_gravity_compensation(d_m, k, b, g), atol=1e-9)
+    np.testing.assert_allclose(x[3:], 0.0, atol=1e-9)  # at rest
+    if d_m != 0.0:
+        assert abs(error[2]) > 0.05  # a large error: the test tells (43) apart from no error
