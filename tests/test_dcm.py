@@ -44,18 +44,37 @@ def test_constant_vrp_solution_eq20_matches_integration_of_eq15(rng):
     np.testing.assert_allclose(numeric, closed, atol=1e-10)
 
 
-def test_dcm_com_relations_eq3_eq4(rng):
-    x, xd = rng.normal(size=3), rng.normal(size=3)
-    xi = dcm.dcm_from_com(x, xd, B)
-    np.testing.assert_allclose(xi, x + B * xd)
-    np.testing.assert_allclose(dcm.com_velocity_from_dcm(x, xi, B), xd)
+def test_dcm_eq3_of_a_simulated_com_evolves_as_eq20_and_eq4_gives_its_velocity(rng):
+    """Integrate the CoM under a constant VRP, m x_ddot = F_ext + m g with the leg force
+    along eCMP -> CoM carrying the weight at height delta_z_vrp (18), written here from the
+    physics: x_ddot = g / dz (x - r_ecmp) - g z. The DCM (3) of the simulated CoM must move as
+    (20), away from the VRP at the rate 1/b; only the combination x + b x_dot does."""
+    vrp = rng.normal(size=3)
+    ecmp = vrp - [0.0, 0.0, DZ]
+    x0, xd0 = vrp + rng.normal(scale=0.05, size=3), rng.normal(scale=0.2, size=3)
+
+    def f(_, s):
+        return np.concatenate([s[3:], G / DZ * (s[:3] - ecmp) - [0.0, 0.0, G]])
+
+    xi0 = dcm.dcm_from_com(x0, xd0, B)
+    for t in (0.2, 0.7):
+        s = rk4(f, np.concatenate([x0, xd0]), t, 1e-4)
+        xi = dcm.dcm_from_com(s[:3], s[3:], B)
+        np.testing.assert_allclose(xi, vrp + math.exp(t / B) * (xi0 - vrp), atol=1e-10)
+        np.testing.assert_allclose(dcm.com_velocity_from_dcm(s[:3], xi, B), s[3:], atol=1e-10)
+    # The CoM at rest on the VRP is its own DCM (the equilibrium of (15)).
+    np.testing.assert_array_equal(dcm.dcm_from_com(vrp, np.zeros(3), B), vrp)
 
 
 def test_vrp_ecmp_eq11_and_eq24(rng):
     e = rng.normal(size=3)
     v = dcm.ecmp_to_vrp(e, DZ)
-    np.testing.assert_allclose(v - e, [0, 0, DZ])
     np.testing.assert_allclose(dcm.vrp_to_ecmp(v, DZ), e)
+    # A CoM at rest on the VRP feels no total force: the external force (18) from the eCMP
+    # below it carries exactly the weight (the meaning of the offset delta_z_vrp of (11)).
+    f_ext = dcm.external_force_from_ecmp(v, e, M, B)
+    np.testing.assert_allclose(f_ext + dcm.gravity_force(M, G), 0.0, atol=1e-9)
+    np.testing.assert_allclose(dcm.total_force_from_vrp(v, v, M, B), 0.0, atol=1e-12)
     xi = rng.normal(size=3)
     # (24) inverts (15)
     np.testing.assert_allclose(dcm.vrp_from_dcm(xi, dcm.dcm_velocity(xi, v, B), B), v)
@@ -66,9 +85,12 @@ def test_forces_eq17_eq18_sum_to_gravity_plus_external(rng):
     f_ext = dcm.external_force_from_ecmp(x, e, M, B)
     f_tot = dcm.total_force_from_vrp(x, dcm.ecmp_to_vrp(e, DZ), M, B)
     np.testing.assert_allclose(f_tot, f_ext + dcm.gravity_force(M, G), atol=1e-9)
-    np.testing.assert_allclose(f_ext, M * G / DZ * (x - e), rtol=1e-12)
-    # Steady state: x above the eCMP by delta_z_vrp -> F_ext = [0, 0, m g]
-    np.testing.assert_allclose(dcm.external_force_from_ecmp(e + [0, 0, DZ], e, M, B), [0, 0, M * G], atol=1e-9)
+    # (18) is the force of a massless leg from the eCMP to the CoM: along e -> x, and with the
+    # CoM delta_z_vrp above the eCMP its vertical part is the weight m g, whatever the lean.
+    lean = e + [0.2, -0.1, DZ]
+    f = dcm.external_force_from_ecmp(lean, e, M, B)
+    assert np.linalg.norm(np.cross(f, lean - e)) < 1e-9 * np.linalg.norm(f) and f @ (lean - e) > 0
+    assert f[2] == pytest.approx(M * G, rel=1e-12)
 
 
 def test_tracking_law_eq32_gives_eq31(rng):

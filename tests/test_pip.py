@@ -341,9 +341,47 @@ def test_shortened_scenario_with_both_pushes_passes_the_acceptance():
     assert without["fell"]
 
 
+def velocity_jump(t, v, t_jump):
+    """``v(t_jump+) - v(t_jump-)`` from logged samples: each side extrapolated linearly from
+    its two samples nearest to ``t_jump`` (the motion is smooth on either side)."""
+    left, right = np.flatnonzero(t < t_jump - 1e-9)[-2:], np.flatnonzero(t > t_jump + 1e-9)[:2]
+
+    def at_jump(i, j):
+        return v[i] + (v[j] - v[i]) / (t[j] - t[i]) * (t_jump - t[i])
+
+    return at_jump(*right) - at_jump(*left)
+
+
 @pytest.mark.slow
-def test_paper_scenario_passes_the_acceptance():
-    run = simulate_pip(PipScenarioParams())
-    _accept(run.summary)
-    assert len(run.summary["foothold_error"]) == 24
-    assert run.summary["disturbance_end"] == 6.75
+def test_paper_scenario_compensates_the_perturbations_and_tracks_the_plan_again():
+    """Section VIII-A (Figs. 14, 15), checked on the simulation, not on the configuration: the
+    perturbations act as printed -- an unknown lateral force of 10 % of the weight from 2.25 s
+    to 6.75 s, velocity changes of 1 m/s, lateral at 2.75 s and vertical at 3.75 s -- and the
+    paper's claims hold: "the robot was well able to compensate for the perturbations" (no
+    fall, every step, the DCM back on its reference) and "after the perturbations, the desired
+    foot locations were tracked very well after a couple of steps": while perturbed the step
+    adjustment moves the feet by decimetres; from the third foothold after the force ends they
+    are within 1 cm of the plan (3 % of a step), from the fifth at the level of the undisturbed
+    steps (the preview truncation, a few mm)."""
+    params = PipScenarioParams()
+    run = simulate_pip(params)
+    weight = params.mass * params.g
+    t, force = run.logs["force_disturbance"]
+    on = (t > 2.25) & (t < 6.75)
+    np.testing.assert_allclose(force[on], np.tile([0.0, 0.1 * weight, 0.0], (on.sum(), 1)), atol=1e-9)
+    assert np.all(force[(t < 2.25) | (t > 6.75)] == 0.0)
+    t, x = run.logs["state"]
+    # 5 ms samples, accelerations up to 2.6 g: the extrapolation is good to a few mm/s
+    np.testing.assert_allclose(velocity_jump(t, x[:, 3:], 2.75), [0.0, 1.0, 0.0], atol=0.01)
+    np.testing.assert_allclose(velocity_jump(t, x[:, 3:], 3.75), [0.0, 0.0, -1.0], atol=0.01)
+
+    s = run.summary
+    assert not s["fell"] and s["steps_taken"] == s["plan_steps"] == 24
+    assert s["final_dcm_error"] < 1e-4
+    error, landing = np.array(s["foothold_error"]), np.asarray(run.landing_times)
+    undisturbed = error[landing <= 2.25].max()
+    assert undisturbed < 5e-3
+    assert error[(landing > 2.25) & (landing <= 6.75)].max() > 0.2
+    after = error[landing > 6.75]
+    assert after[2:].max() < 0.01
+    assert after[4:].max() <= 1.5 * undisturbed
