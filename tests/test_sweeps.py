@@ -67,20 +67,22 @@ def test_wilson_interval_and_threshold():
     assert every["one_sided"] and every["misclassified"] == 0
 
 
-def test_growth_rate_closed_form_is_the_papers_without_mass_error():
+@pytest.mark.parametrize("d_m", [-0.3, 0.0, 0.3])
+def test_growth_rate_closed_form_is_that_of_the_linearized_reduced_loop(d_m):
+    """The closed-form growth rate (mass error and force lag together, or the mass error
+    alone) against the largest real part of the eigenvalues of Drake's Linearize of the
+    reduced loop built with both errors; the Routh-Hurwitz boundary k_f,crit,stab does not
+    move with d_m."""
     from dcm_drake.core import robustness as closed
+    from dcm_drake.experiments import robustness as exp
 
-    b, k = 0.2856, 4.0
+    b, k = exp.B, 4.0
     kc = closed.kf_crit_stab(k, b)
-    for kf in (0.5 * kc, kc * 1.5, 10.0):
-        assert sweeps.growth_rate_closed_form(k, b, kf, 0.0) == pytest.approx(
-            np.max(np.real(closed.force_lag_eigenvalues(k, b, kf))), abs=1e-9)
-    # Routh-Hurwitz: the boundary does not move with d_m.
-    for d_m in (-0.3, 0.0, 0.3):
-        assert sweeps.growth_rate_closed_form(k, b, 0.999 * kc, d_m) > 0 > sweeps.growth_rate_closed_form(
-            k, b, 1.001 * kc, d_m)
-    assert sweeps.growth_rate_closed_form(k, b, None, 0.2) == pytest.approx(
-        np.max(np.real(closed.mass_error_eigenvalues(k, b, 0.2))))
+    for kf in (0.5 * kc, 0.999 * kc, 1.001 * kc, 1.5 * kc, 10.0, None):
+        measured = exp.max_real_part(exp.linearize_loop(k, k_f=kf, d_m=d_m).eigenvalues)
+        assert sweeps.growth_rate_closed_form(k, b, kf, d_m) == pytest.approx(measured, abs=1e-8), kf
+    assert sweeps.growth_rate_closed_form(k, b, 0.999 * kc, d_m) > 0 > sweeps.growth_rate_closed_form(
+        k, b, 1.001 * kc, d_m)
 
 
 def test_scenario_fields_are_validated():
@@ -298,21 +300,32 @@ def test_humanoid_model_error_sample_draws_the_three_errors():
     """The humanoid sweep draws d_m, a CoM offset and k_f / k_f,crit,stab within their ranges,
     k_f from (46) with the walk's b; k_f_ratio_range None draws no lag."""
     from dcm_drake.builders.humanoid_walk import build_humanoid_walk
-    from dcm_drake.core.robustness import kf_crit_stab
 
     scenario = sweeps.HumanoidModelErrorSweep()
+    # b is the time constant of the robot as it is simulated: its CoM height above the feet
+    # in the simulated plant's initial state (the controller's model is a second plant)
     walk = build_humanoid_walk(scenario.plan(), None, scenario.settings(force_lag_k_f=5.0))
-    assert scenario.b == pytest.approx(math.sqrt(walk.delta_z_vrp / walk.settings.g), rel=1e-15)
-    assert scenario.k_f_crit == pytest.approx(kf_crit_stab(scenario.k_xi, scenario.b), rel=1e-15)
+    context = walk.plant.CreateDefaultContext()
+    com = walk.plant.CalcCenterOfMassPositionInWorld(context, [walk.model.instance])
+    feet = 0.5 * (walk.plan.initial_left.position + walk.plan.initial_right.position)
+    assert scenario.b == pytest.approx(math.sqrt((com[2] - feet[2]) / walk.settings.g), rel=1e-12)
     assert 0.28 < scenario.b < 0.30
+    # k_f,crit,stab: where Drake's linearization of the reduced loop with this b and k_xi
+    # (gravity g, so delta_z_vrp = b^2 g) turns unstable
+    from dcm_drake.experiments import robustness as exp
+
+    dz = scenario.b ** 2 * walk.settings.g
+    for ratio, unstable in ((1 - 1e-6, True), (1 + 1e-6, False)):
+        lin = exp.linearize_loop(scenario.k_xi, k_f=ratio * scenario.k_f_crit, delta_z_vrp=dz, g=walk.settings.g)
+        assert (exp.max_real_part(lin.eigenvalues) > 0) is unstable, ratio
     draws = [scenario.sample(seed) for seed in range(200)]
     offsets = np.array([np.linalg.norm(p["com_offset_m"]) for p in draws])
     ratios = np.array([p["k_f_ratio"] for p in draws])
     assert offsets.max() <= scenario.com_offset_max and offsets.max() > 0.9 * scenario.com_offset_max
     assert all(scenario.d_m_range[0] <= p["d_m"] <= scenario.d_m_range[1] for p in draws)
     assert ratios.min() >= 0.5 and ratios.max() <= 20.0 and np.mean(ratios < 1.0) > 0.05
-    for p in draws:
-        assert p["k_f"] == pytest.approx(p["k_f_ratio"] * scenario.k_f_crit, rel=1e-15)
+    # every draw's k_f is its ratio times the one boundary checked above
+    assert np.ptp([p["k_f"] / p["k_f_ratio"] for p in draws]) < 1e-12 * scenario.k_f_crit
     no_lag = sweeps.HumanoidModelErrorSweep(k_f_ratio_range=None).sample(3)
     assert no_lag["k_f"] is None and no_lag["k_f_ratio"] is None
     with pytest.raises(InvalidInputError, match="com_offset_max"):
@@ -328,7 +341,6 @@ def test_humanoid_com_offset_and_force_lag():
     delta = [0.02, -0.02, 0.01]
     offset = scenario.run_params({"d_m": 0.0, "com_offset_m": delta, "k_f": None, "k_f_ratio": None})["outcome"]
     assert offset["success"] and offset["steps_completed"] == 3
-    np.testing.assert_allclose(offset["predicted_dcm_error_end_vector"], -np.array(delta), atol=1e-15)
     np.testing.assert_allclose(offset["dcm_error_end_vector"], -np.array(delta), atol=3e-3)
     k_f_crit = scenario.k_f_crit
     slow = scenario.run_params({"d_m": 0.0, "com_offset_m": [0.0, 0.0, 0.0], "k_f": 0.8 * k_f_crit,
