@@ -166,13 +166,18 @@ def test_a_short_walk_writes_npz_log_plots_summary_and_recording(tmp_path, capsy
     from dcm_drake.experiments.walk import SUMMARY_KEYS
 
     summary = json.loads((out / "walk_summary.json").read_text())
-    assert set(SUMMARY_KEYS) <= set(summary) and summary["fell"] is False and summary["scenario"] == "flat"
+    assert list(summary)[:len(SUMMARY_KEYS)] == list(SUMMARY_KEYS)  # the interface, in its order
+    assert summary["fell"] is False and summary["scenario"] == "flat"
+    assert summary["steps_completed"] == 0 and summary["qp_failures"] == 0  # 0.3 s: before the walk starts
     arrays = np.load(log)
-    for name in ("time", "dcm_desired", "dcm", "vrp_desired", "vrp_command", "ecmp_desired", "ecmp_command", "com",
-                 "phase", "foot_forces", "state"):
-        assert name in arrays.files
-    n = len(arrays["time"])
-    assert n >= 250 and arrays["dcm"].shape == (n, 3) and arrays["foot_forces"].shape == (n, 6)
+    t = arrays["time"]
+    assert t[0] == 0.0 and t[-1] == pytest.approx(0.3, abs=1e-3) and np.all(np.diff(t) > 0)
+    for name, width in (("dcm_desired", 3), ("dcm", 3), ("vrp_desired", 3), ("vrp_command", 3), ("ecmp_desired", 3),
+                        ("ecmp_command", 3), ("com", 3), ("phase", 1), ("foot_forces", 6)):
+        assert arrays[name].reshape(len(t), -1).shape == (len(t), width), name
+    assert arrays["state"].shape[0] == len(t)
+    # standing: both feet in contact, pushing on the ground
+    assert np.all(arrays["foot_forces"][t > 0.1][:, [2, 5]] > 0.0)
     assert "<html" in record.read_text()[:2000].lower()
 
 

@@ -148,7 +148,8 @@ def test_rejects_bad_limits_and_constructor_args():
 
 # ---- property tests ------------------------------------------------------------------------
 @st.composite
-def valid_plans(draw):
+def drawn_plans(draw):
+    """A plan within the default limits, with the footholds drawn for it: ``(plan, footholds)``."""
     n = draw(st.integers(1, 8))
     width = draw(st.floats(0.12, 0.35))
     t_step = draw(st.floats(0.4, 1.2))
@@ -164,12 +165,23 @@ def valid_plans(draw):
         x += L
         z += h
         steps.append(Foothold([x, f.position[1] + draw(st.floats(-0.03, 0.03)), z], 0.0, f.side))
-    return p.replace(steps=tuple(steps))
+    return p.replace(steps=tuple(steps)), steps
 
 
-@given(valid_plans())
-def test_random_valid_plans_construct(plan):
-    assert plan.n_steps >= 1
+def valid_plans():
+    return drawn_plans().map(lambda drawn: drawn[0])
+
+
+@given(drawn_plans())
+def test_random_valid_plans_construct_with_the_drawn_footholds(drawn):
+    plan, footholds = drawn
+    assert plan.n_steps == len(footholds) == len(plan.step_durations)
+    for got, want in zip(plan.steps, footholds):
+        np.testing.assert_array_equal(got.position, want.position)
+        assert got.side is want.side
+    # the swing feet alternate, starting with the foot beside the first stance foot
+    assert [f.side for f in plan.steps[::2]] == [plan.first_stance_foot.side.other] * len(plan.steps[::2])
+    assert [f.side for f in plan.steps[1::2]] == [plan.first_stance_foot.side] * len(plan.steps[1::2])
 
 
 BREAKERS = {

@@ -24,11 +24,11 @@ def test_script_tracks_fig9_walk_and_writes_outputs(tmp_path):
     data = json.loads((out / "reduced_walk.json").read_text())
     assert set(data) == {"cds"}
     s = data["cds"]
-    assert {"dcm_error_max", "vrp_error_max", "duration_s", "real_time_factor"} <= set(s)
     assert 0.0 < s["dcm_error_max"] < 1e-6
     assert 0.0 < s["vrp_error_max"] < 1e-6
     assert s["duration_s"] == pytest.approx(5.0, abs=1e-9)  # the walk comes to rest at 4 s, plus 1 s
-    assert s["real_time_factor"] > 0.0
+    # the simulated time per wall-clock second of the run it reports (no bound on the speed)
+    assert s["real_time_factor"] == pytest.approx(s["duration_s"] / s["wall_time_s"], rel=1e-12)
     assert (out / "reduced_walk_cds.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert not (out / "reduced_walk_disc.png").exists()
 

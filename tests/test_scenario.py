@@ -37,7 +37,22 @@ def test_every_shipped_walk_scenario_loads_converts_and_round_trips(name, tmp_pa
     scenario = load_scenario(shipped_scenarios()[name])
     assert scenario.name == name
     setup = walk_setup(scenario)
-    assert setup.plan.n_steps >= 1 and setup.duration > 0
+    # The plan and the run's length are the file's: one foothold per step (per tread or
+    # block column on a terrain), plus one to bring the feet together; the run lasts the
+    # wait, the initial transfer, every step and the settling time.
+    spec = scenario.plan
+    if isinstance(spec, StraightWalk):
+        expected = spec.n_steps
+    else:
+        expected = (len(scenario.terrain.height_differences) if hasattr(scenario.terrain, "height_differences")
+                    else scenario.terrain.n_columns)
+    assert setup.plan.n_steps == expected + int(spec.close_feet)
+    t = scenario.timing
+    np.testing.assert_allclose(setup.plan.step_durations, t.t_step)
+    expected_duration = (scenario.simulation.duration if scenario.simulation.duration is not None else
+                         scenario.controller.start_time + t.t_initial_transfer + setup.plan.n_steps * t.t_step
+                         + scenario.simulation.settle)
+    assert setup.duration == pytest.approx(expected_duration, abs=1e-12)
     assert setup.settings.generator == scenario.controller.generator
     # The dump holds every key and reads back to the same scenario.
     path = tmp_path / f"{name}.yaml"

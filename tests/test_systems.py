@@ -44,9 +44,25 @@ def test_port_names_and_sizes():
 
 
 def test_controller_supports_autodiff_and_rejects_bad_gains():
-    c = DcmController(3.0, 0.8, 60.0)
-    assert c.ToAutoDiffXd() is not None
+    k, m = 3.0, 60.0
+    c = DcmController(k, 0.8, m)
     assert DcmController_[float] is DcmController
+    # The AutoDiffXd copy differentiates the tracking law: with F_c = m/b^2 (x - r_vrp) (36),
+    # r_vrp = xi + k b (xi - xi_d) (32) and xi = x + b x_dot (3), dF_c/dx = -m k / b I and
+    # dF_c/dx_dot = -m (1 + k b) / b I.
+    from pydrake.autodiffutils import AutoDiffXd, ExtractGradient, InitializeAutoDiff
+
+    ad = c.ToAutoDiffXd()
+    context = ad.CreateDefaultContext()
+    z = InitializeAutoDiff(np.array([0.1, -0.2, 0.8, 0.3, 0.0, -0.1]))[:, 0]
+    ad.GetInputPort("com_position").FixValue(context, z[:3])
+    ad.GetInputPort("com_velocity").FixValue(context, z[3:])
+    for name, value in (("dcm_desired", [0.05, 0.0, 0.8]), ("dcm_velocity_desired", [0.0, 0.0, 0.0])):
+        ad.GetInputPort(name).FixValue(context, [AutoDiffXd(v, np.zeros(6)) for v in value])  # constants
+    gradient = ExtractGradient(ad.GetOutputPort("force_total_command").Eval(context))
+    b = c.b
+    np.testing.assert_allclose(gradient, np.hstack([-m * k / b * np.eye(3), -m * (1 + k * b) / b * np.eye(3)]),
+                               rtol=1e-12)
     with pytest.raises(InvalidInputError, match="k_xi"):
         DcmController(0.0, 0.8, 60.0)
     with pytest.raises(InvalidInputError, match="delta_z_vrp"):

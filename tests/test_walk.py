@@ -33,7 +33,7 @@ def fig9_plan_for_robot():
 def test_short_walk_meets_acceptance():
     plan = straight_walk(3, 0.3, 0.19, t_step=0.8, t_ds=0.2)
     result = run_walk(plan, WalkSettings(generator="cds"), progress=False)
-    assert set(SUMMARY_KEYS) <= set(result.summary)
+    assert list(result.summary)[:len(SUMMARY_KEYS)] == list(SUMMARY_KEYS)
     assert_acceptance(result.summary, 3)
 
 
