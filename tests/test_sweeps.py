@@ -1,6 +1,7 @@
 """Monte Carlo sweeps: seeds, sampling, rate tables, every backend (incl. a dask LocalCluster
-when dask is installed), the CLI end to end on 10-run sweeps; slow: the 200-run push
-sweeps (humanoid, PIP with and without step adjustment)."""
+when dask is installed); slow: the CLI end to end on 10-run sweeps, the humanoid under
+MonteCarloSimulation and with model errors, the 200-run push sweeps (humanoid, PIP with
+and without step adjustment)."""
 
 import dataclasses
 import json
@@ -143,6 +144,7 @@ def test_cli_sweep_on_a_dask_local_cluster(tmp_path, capsys):
     assert sweep["backend"] == "dask" and len(sweep["variants"]["pip_without_step_adjustment"]["runs"]) == 4
 
 
+@pytest.mark.slow
 def test_cli_push_sweep_end_to_end(tmp_path, capsys):
     """``dcm-walk sweep pushes --model pip`` with 10 runs per variant: sweep.json (every run's
     seed, parameters, outcome; the rate tables) and the PNG; the same seeds for both variants."""
@@ -172,6 +174,7 @@ def test_cli_push_sweep_end_to_end(tmp_path, capsys):
     assert replay["params"] == run["params"] and replay["outcome"] == run["outcome"]
 
 
+@pytest.mark.slow
 def test_cli_model_error_sweep_end_to_end(tmp_path, capsys):
     """The reduced loop, 10 runs: the measured stability matches (46) in every run and the
     measured growth rates the closed form."""
@@ -193,6 +196,7 @@ def test_cli_model_error_sweep_end_to_end(tmp_path, capsys):
     assert b["empirical_k_f_ratio"]["misclassified"] == 0
 
 
+@pytest.mark.slow
 def test_humanoid_push_runs_the_same_through_monte_carlo_simulation():
     """The humanoid's own simulators under MonteCarloSimulation: a 55-60 N s push diverges
     and the run ends early; replayed serially with its seed it gives the same outcome; no

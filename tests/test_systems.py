@@ -206,7 +206,8 @@ def test_generator_cache_recomputes_only_at_phase_changes():
     assert calls == [1, 2, 3, 4]
 
 
-@pytest.mark.parametrize("gen", ["disc", "cds", "ht"])
+@pytest.mark.parametrize("gen", [pytest.param("disc", marks=pytest.mark.slow), "cds",
+                                 pytest.param("ht", marks=pytest.mark.slow)])
 def test_reduced_walk_tracks_fig9_plan_exactly(gen):
     plan = fig9_plan()
     w = build_reduced_walk(plan, gen, n_preview=None, k_xi=3.0)

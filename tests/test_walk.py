@@ -1,4 +1,5 @@
-"""The humanoid walks (issue: torque-controlled walking on flat ground)."""
+"""The humanoid walks (Section VIII-B): flat ground, the Fig. 9 plan, stairs, rough terrain, toe-off.
+Every test simulates whole walks of the humanoid: all are slow."""
 
 import json
 import math
@@ -30,6 +31,7 @@ def fig9_plan_for_robot():
     return straight_walk(4, 0.5, 0.2, first_foot="right", t_step=0.8, t_ds=0.2, t_initial_transfer=0.8)
 
 
+@pytest.mark.slow
 def test_short_walk_meets_acceptance():
     plan = straight_walk(3, 0.3, 0.19, t_step=0.8, t_ds=0.2)
     result = run_walk(plan, WalkSettings(generator="cds"), progress=False)
@@ -81,6 +83,7 @@ def test_standing_still_for_5_s_drifts_less_than_1_cm():
     assert drift < 0.01
 
 
+@pytest.mark.slow
 def test_short_stair_climb_three_steps_up():
     from dcm_drake.core.terrain import Staircase
     from dcm_drake.experiments.terrain_walks import STAIRS_SETTINGS, run_terrain_walk
@@ -119,11 +122,20 @@ def test_rough_terrain(tmp_path):
 
 @pytest.mark.slow
 def test_toe_off_lengthens_the_longest_step_by_20_percent():
-    """Six-step walks: flat-footed CDS walks 0.65 m steps but falls at 0.70 m; heel-to-toe
-    with toe-off walks 0.80 m (> 1.2 x 0.65 m). The full sweep is diagrams/long_steps.py."""
+    """Section IV-B: toe-off "increases the maximum achievable step length". The longest
+    step the flat-footed CDS walk manages (six steps, 5 cm increments from 0.5 m up to the
+    first fall) is measured here, not assumed; heel-to-toe with toe-off must walk steps
+    20 % longer than that. The full sweep is diagrams/long_steps.py."""
     from dcm_drake.experiments.long_steps import run_one
 
     settings = WalkSettings()
-    assert not run_one(("cds", False, 0.65, settings))["fell"]
-    assert run_one(("cds", False, 0.70, settings))["fell"]
-    assert not run_one(("ht", True, 0.80, settings))["fell"]
+    longest = None
+    for length in np.round(np.arange(0.50, 1.0001, 0.05), 2):
+        if run_one(("cds", False, float(length), settings))["fell"]:
+            break
+        longest = float(length)
+    else:
+        pytest.fail("flat-footed CDS walked every length up to 1 m: extend the search")
+    assert longest is not None, "flat-footed CDS fell at 0.5 m steps"
+    toe_off = math.ceil(120.0 * longest - 1e-9) / 100.0  # 1.2 x, rounded up to the cm
+    assert not run_one(("ht", True, toe_off, settings))["fell"], (longest, toe_off)
