@@ -188,6 +188,8 @@ def test_cli_model_error_sweep_end_to_end(tmp_path, capsys):
         assert -0.3 <= p["d_m"] <= 0.3 and np.linalg.norm(p["com_offset_m"]) <= 0.03 + 1e-12
         assert 0.5 <= p["k_f_ratio"] <= 2.0
         assert o["stable_measured"] == o["stable_analytic"]
+        # the envelope's rate carries the other modes' transients: within 0.024 1/s on 100 runs
+        # (ReducedModelErrorSweep); a 5 % change of k_f near the boundary moves it by 0.04 1/s
         assert o["growth_rate_measured"] == pytest.approx(o["growth_rate_analytic"], abs=0.03)
         if o["growth_rate_analytic"] < -0.3:  # decayed by e^-6 in 20 s: xi -> xi_d - delta_x (40)
             assert o["distance_to_equilibrium_end"] < 1e-3
@@ -295,7 +297,9 @@ def test_humanoid_mass_estimate_error():
     for r in heavy:
         o = r["outcome"]
         assert o["success"] and o["steps_completed"] == 3
-        assert o["dcm_error_z_end"] == pytest.approx(o["predicted_dcm_error_z"], abs=0.03)
+        # ~0.15 m predicted; the rest of the walk's transient after 0.8 s of standing is a few mm
+        # (measured 0.5 and 3.1 mm)
+        assert o["dcm_error_z_end"] == pytest.approx(o["predicted_dcm_error_z"], abs=6e-3)
     [light] = mc.run_monte_carlo(sweeps.HumanoidModelErrorSweep(d_m_range=(-0.3, -0.25), **mass_only), 1, 0)
     assert not light["outcome"]["success"] and light["outcome"]["end"] in ("fell", "diverged")
 
@@ -345,7 +349,7 @@ def test_humanoid_com_offset_and_force_lag():
     delta = [0.02, -0.02, 0.01]
     offset = scenario.run_params({"d_m": 0.0, "com_offset_m": delta, "k_f": None, "k_f_ratio": None})["outcome"]
     assert offset["success"] and offset["steps_completed"] == 3
-    np.testing.assert_allclose(offset["dcm_error_end_vector"], -np.array(delta), atol=3e-3)
+    np.testing.assert_allclose(offset["dcm_error_end_vector"], -np.array(delta), atol=1e-3)  # measured 0.2 mm
     k_f_crit = scenario.k_f_crit
     slow = scenario.run_params({"d_m": 0.0, "com_offset_m": [0.0, 0.0, 0.0], "k_f": 0.8 * k_f_crit,
                                 "k_f_ratio": 0.8})["outcome"]
@@ -353,7 +357,7 @@ def test_humanoid_com_offset_and_force_lag():
     fast = scenario.run_params({"d_m": 0.1, "com_offset_m": delta, "k_f": 20.0 * k_f_crit,
                                 "k_f_ratio": 20.0})["outcome"]
     assert fast["success"] and fast["steps_completed"] == 3
-    assert fast["stationary_error_difference"] < 5e-3
+    assert fast["stationary_error_difference"] < 3e-3  # measured 1.7 mm (the lag's and the mass error's transients)
 
 
 @pytest.mark.slow

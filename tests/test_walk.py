@@ -27,6 +27,16 @@ def assert_acceptance(s, n_steps):
     assert s["qp_failures"] == 0
 
 
+def assert_flat_cds_tracking(s):
+    """Beyond the acceptance: what the controller reaches on flat ground with CDS and 0.3 m
+    steps (measured on 3 and 10 steps: DCM error 1.5-2.0 mm rms and 5.6-5.7 mm max, footholds
+    0.13 mm, final pelvis position 3.5 mm). About 3x that, so that a regression shows."""
+    assert s["dcm_error_rms"] < 5e-3
+    assert s["dcm_error_max"] < 1.5e-2
+    assert s["foothold_error_max"] < 1e-3
+    assert s["final_position_error"] < 1e-2
+
+
 def fig9_plan_for_robot():
     return straight_walk(4, 0.5, 0.2, first_foot="right", t_step=0.8, t_ds=0.2, t_initial_transfer=0.8)
 
@@ -37,6 +47,7 @@ def test_short_walk_meets_acceptance():
     result = run_walk(plan, WalkSettings(generator="cds"), progress=False)
     assert list(result.summary)[:len(SUMMARY_KEYS)] == list(SUMMARY_KEYS)
     assert_acceptance(result.summary, 3)
+    assert_flat_cds_tracking(result.summary)
 
 
 @pytest.mark.slow
@@ -47,6 +58,7 @@ def test_default_walk_script_meets_acceptance(tmp_path):
     s = json.loads((tmp_path / "walk_summary.json").read_text())
     assert list(s)[:len(SUMMARY_KEYS)] == list(SUMMARY_KEYS)
     assert_acceptance(s, 10)
+    assert_flat_cds_tracking(s)
     for name in ("walk_tracking.png", "walk_foot_forces.png"):
         assert (tmp_path / name).stat().st_size > 20_000
 
