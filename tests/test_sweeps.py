@@ -364,7 +364,7 @@ def test_humanoid_com_offset_and_force_lag():
 def test_humanoid_standing_force_lag_matches_eq46():
     """The standing humanoid with a force lag (44): just below k_f,crit,stab (46) its DCM error
     grows, just above it decays, each at the closed-form growth rate of the reduced loop
-    (within 0.05 1/s; the whole-body plant, the QP and the 1 kHz tick are in the loop)."""
+    (within 0.03 1/s; the whole-body plant, the QP and the 1 kHz tick are in the loop)."""
     scenario = sweeps.HumanoidStandingModelErrorSweep()
     assert [s.label for s in sweeps.sweep_scenarios("model-error", "humanoid")] == ["humanoid", "humanoid_standing"]
     k_f_crit = scenario.k_f_crit
@@ -374,7 +374,9 @@ def test_humanoid_standing_force_lag_matches_eq46():
         assert o["stable_analytic"] is stable and o["success"] is stable, ratio
         assert o["growth_rate_resolved"], ratio
         assert (o["growth_rate_analytic"] > 0) is not stable
-        assert o["growth_rate_measured"] == pytest.approx(o["growth_rate_analytic"], abs=0.05), ratio
+        # measured 0.168 vs 0.145 and -0.251 vs -0.231 1/s: the whole-body loop (QP task dynamics,
+        # 1 kHz tick) is not the point mass of (45); the reduced sweep agrees to 0.024 1/s
+        assert o["growth_rate_measured"] == pytest.approx(o["growth_rate_analytic"], abs=0.03), ratio
 
 
 @dataclasses.dataclass(frozen=True)

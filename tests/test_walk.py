@@ -89,10 +89,12 @@ def test_planned_foot_forces_continuous_for_cds_jump_for_disc():
 def test_standing_still_for_5_s_drifts_less_than_1_cm():
     plan = straight_walk(1, 0.3, 0.19)
     result = run_walk(plan, WalkSettings(start_time=math.inf), duration=5.0, progress=False)
-    _, x = result.logs["state"]
-    drift = np.linalg.norm(x[-1, 4:7] - x[0, 4:7])  # pelvis position (after the quaternion)
+    t, x = result.logs["state"]
+    pelvis = x[:, 4:7]  # pelvis position (after the quaternion)
     assert not result.summary["fell"]
-    assert drift < 0.01
+    assert np.linalg.norm(pelvis[-1] - pelvis[0]) < 0.01  # measured 3.7 mm, settling in the first second
+    settled = pelvis[t >= 1.0]
+    assert np.linalg.norm(settled - settled[0], axis=1).max() < 1e-3  # then still (measured 0.02 mm)
 
 
 @pytest.mark.slow
@@ -104,10 +106,11 @@ def test_short_stair_climb_three_steps_up():
     result = run_terrain_walk(terrain, WalkSettings(generator="ht", **STAIRS_SETTINGS), progress=False)
     s = result.summary
     assert not s["fell"] and s["steps_completed"] == 4  # three treads, then the feet together
-    assert s["foothold_error_max"] < 0.02 and s["dcm_error_rms"] < 0.03 and s["qp_failures"] == 0
+    # measured: footholds 0.1 mm, DCM error 0.24 mm rms, final DCM height 0.04 mm off
+    assert s["foothold_error_max"] < 1e-3 and s["dcm_error_rms"] < 1e-3 and s["qp_failures"] == 0
     # The DCM rose with the stairs: at rest delta_z_vrp above the top tread.
     _, dcm = result.logs["dcm"]
-    assert dcm[-1, 2] == pytest.approx(0.36 + result.walk.delta_z_vrp, abs=0.01)
+    assert dcm[-1, 2] == pytest.approx(0.36 + result.walk.delta_z_vrp, abs=1e-3)
 
 
 @pytest.mark.slow
