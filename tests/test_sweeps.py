@@ -157,8 +157,9 @@ def test_cli_push_sweep_end_to_end(tmp_path, capsys):
     with_, without = (sweep["variants"][k] for k in ("pip_with_step_adjustment", "pip_without_step_adjustment"))
     for v in (with_, without):
         assert len(v["runs"]) == 10
+        assert [(r["index"], r["seed"]) for r in v["runs"]] == list(enumerate(mc.run_seeds(11, 10)))
         for r in v["runs"]:
-            assert {"index", "seed", "params", "outcome", "cpu_s"} <= set(r)
+            assert isinstance(r["outcome"]["success"], bool)
             assert {"impulse_Ns", "direction_deg", "time_s"} == set(r["params"])
             assert 0.5 <= r["params"]["time_s"] <= 1.0  # the single support of step 2
         rates = v["rates"]
