@@ -299,7 +299,7 @@ def test_humanoid_mass_estimate_error():
         o = r["outcome"]
         assert o["success"] and o["steps_completed"] == 3
         # ~0.15 m predicted; the rest of the walk's transient after 0.8 s of standing is a few mm
-        # (measured 0.5 and 3.1 mm)
+        # (measured 0.5 and 3.4 mm)
         assert o["dcm_error_z_end"] == pytest.approx(o["predicted_dcm_error_z"], abs=6e-3)
     [light] = mc.run_monte_carlo(sweeps.HumanoidModelErrorSweep(d_m_range=(-0.3, -0.25), **mass_only), 1, 0)
     assert not light["outcome"]["success"] and light["outcome"]["end"] in ("fell", "diverged")

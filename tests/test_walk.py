@@ -106,7 +106,7 @@ def test_short_stair_climb_three_steps_up():
     result = run_terrain_walk(terrain, WalkSettings(generator="ht", **STAIRS_SETTINGS), progress=False)
     s = result.summary
     assert not s["fell"] and s["steps_completed"] == 4  # three treads, then the feet together
-    # measured: footholds 0.1 mm, DCM error 0.24 mm rms, final DCM height 0.04 mm off
+    # measured: footholds 0.1 mm, DCM error 0.21-0.24 mm rms, final DCM height 0.04 mm off
     assert s["foothold_error_max"] < 1e-3 and s["dcm_error_rms"] < 1e-3 and s["qp_failures"] == 0
     # The DCM rose with the stairs: at rest delta_z_vrp above the top tread.
     _, dcm = result.logs["dcm"]
