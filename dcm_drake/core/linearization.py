@@ -175,3 +175,13 @@ def matrix_pencil(signals, dt: float, order: int, pencil: int | None = None) -> 
     amplitudes = np.linalg.lstsq(Z, y.astype(complex), rcond=None)[0]
     with np.errstate(divide="ignore"):
         return np.log(z.astype(complex)) / dt, amplitudes
+
+
+def effective_matrix(C: np.ndarray, V_pair: np.ndarray, eigenvalues) -> np.ndarray:
+    """The dynamics restricted to the invariant subspace spanned by two modes, in the
+    coordinates ``C z`` (2 rows, e.g. one axis' CoM and DCM): ``T diag(lambda) T^-1`` with
+    ``T = C V_pair``. For the DCM and CoM modes of one axis this is the whole-body loop's
+    own (33) for that axis, ``[[-1/b, 1/b], [0, -k_xi]]`` in the ideal case."""
+    T = np.asarray(C) @ np.asarray(V_pair)
+    A = T @ np.diag(np.asarray(eigenvalues, complex)) @ np.linalg.inv(T)
+    return np.real_if_close(A, tol=1e6)
