@@ -237,5 +237,6 @@ def test_simulated_growth_rates_match_the_dominant_eigenvalue(report):
         assert (r["growth_rate_simulated"] > 0) == (not r["stable"])
         assert r["growth_rate_simulated"] == pytest.approx(r["dominant_eigenvalue"][0], rel=0.10)
         # the lag's Jacobian derived from the reference lag equals the direct linearization
-        assert complex(*r["dominant_eigenvalue_from_reference_lag"]) == pytest.approx(
-            complex(*r["dominant_eigenvalue"]), rel=1e-3)
+        # (either member of the complex pair)
+        derived, direct = r["dominant_eigenvalue_from_reference_lag"], r["dominant_eigenvalue"]
+        assert complex(derived[0], abs(derived[1])) == pytest.approx(complex(direct[0], abs(direct[1])), rel=1e-3)

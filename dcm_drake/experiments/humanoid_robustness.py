@@ -56,6 +56,35 @@ the Jacobian at one ``k_f`` gives it at every ``k_f`` (:func:`with_force_lag`; c
 against direct linearizations). Simulation check: for one stable and one unstable
 ``k_f`` a small DCM perturbation is simulated and its growth rate (matrix-pencil fit of
 the simulated DCM error) compared with the dominant DCM-visible eigenvalue.
+
+Measured (the shipped humanoid, b = 0.2914 s; ``dcm-walk robustness --humanoid``)
+----------------------------------------------------------------------------------
+- The DCM and CoM modes of (33) are within 1 % for k_xi = 2 and 8 (every axis). At
+  k_xi = 4 the CoM modes are within 2.1 %, the DCM modes within 3.6 % (x) and 2.7 % (z),
+  and the y DCM mode is 9.9 % off (-4.396): it meets a cluster of whole-body modes at
+  -4.9..-5.0 1/s, present at every gain, in which the robot tilts on its feet (sole
+  rotation about 1 rad per metre of mass-weighted motion, CoM content 0.88-0.93). Only
+  at k_xi = 4 does the DCM mode come within 1 1/s of them; the y DCM mode and one of them
+  repel (-4.396 and -4.636), and the DCM response to a lateral push splits between the
+  two (residue shares 61 % / 35 %, ``dcm_response_modes``). Whole-body (33) of that
+  axis, restricted to its two modes (``centroidal_matrix``): ``[[-3.426, 3.418],
+  [0.019, -4.328]]`` against ``[[-3.432, 3.432], [0, -4]]``. With the sole spheres' point-contact
+  stiffness set to 1e7 N/m (a robot config with a modified URDF) the mode moves by
+  0.3 %: the contact compliance does not set it (at 1e5 N/m the x and y DCM modes turn
+  complex). x and z are coupled by the legs
+  (their DCM responses share the modes -4.144 and -4.109).
+- Besides the six: six neutral foot-slip modes (``|lambda| < 1e-5`` 1/s); the slowest
+  other mode is the arms' posture at -0.456 1/s. No unstable mode.
+- ``k_f,crit,stab`` 2.1-2.6 % above (46) (1.2895 / 1.8861 / 2.4630 against 1.2636 /
+  1.8471 / 2.4015 1/s).
+- Equilibrium shifts: CoM offset (40) within 1.4 % per component; mass error (43) within
+  0.1 % of its first-order term ``d_m g b / k_xi`` (the linearized shift is first order;
+  the exact (43) is 4.9 % lower at d_m = 0.05).
+- Simulated growth rates (k_xi = 4, k_f = 0.5 and 2 k_f,crit,stab): +0.3344 and
+  -0.8143 1/s against the dominant eigenvalues +0.3337 +- 2.819i and -0.8158 +- 4.881i
+  (0.2 %).
+- Runtime: 66 s CPU for the three gains with the checks (one process; 240 s wall on a
+  machine with a load average of 11-15 on its 2 cores).
 """
 
 from __future__ import annotations
@@ -441,6 +470,24 @@ class Spectrum:
     matches: dict  # "dcm_x" ... "com_z" -> ModeMatch
     others: np.ndarray  # indices of the eigenvalues that are none of the six (nor their conjugates)
     neutral: np.ndarray  # indices (among all) with |lambda| < NEUTRAL_RATE
+    residues: dict = field(default_factory=dict)  # response name -> residue of every eigenvalue
+
+    def competitor(self, name: str) -> int:
+        """The eigenvalue with the largest residue in response ``name`` after the matched
+        one (and its conjugate)."""
+        r = np.abs(self.residues[name]).copy()
+        m = self.matches[name]
+        r[m.index] = -1.0
+        r[np.abs(self.eigenvalues - np.conj(m.eigenvalue)) < 1e-9 * abs(m.eigenvalue)] = -1.0
+        return int(np.argmax(r))
+
+    def response_modes(self, name: str, count: int = 3) -> list[dict]:
+        """The ``count`` eigenvalues with the largest residues in response ``name``, with
+        their share of the sum of the residue magnitudes."""
+        r = self.residues[name]
+        total = float(np.sum(np.abs(r)))
+        return [{"eigenvalue": _pair(self.eigenvalues[i]), "residue": _pair(r[i]),
+                 "share": float(abs(r[i]) / total)} for i in np.argsort(-np.abs(r))[:count]]
 
     def mode(self, kind: str) -> list[complex]:
         return [self.matches[f"{kind}_{a}"].eigenvalue for a in AXES]
@@ -468,7 +515,9 @@ def analyze(lin: Linearization, cent: Centroidal, n: int, nv: int) -> Spectrum:
             used.add(int(np.argmin(np.abs(lam - np.conj(m.eigenvalue)))))
     others = np.array([i for i in range(len(lam)) if i not in used])
     neutral = np.flatnonzero(np.abs(lam) < NEUTRAL_RATE)
-    return Spectrum(lam, V, matches, others, neutral)
+    U = np.linalg.inv(V)
+    residues = {name: modal_residues(V, U, C, B) for name, (C, B) in responses.items()}
+    return Spectrum(lam, V, matches, others, neutral, residues)
 
 
 def centroidal_matrices(spectrum: Spectrum, lin: Linearization, cent: Centroidal, n: int, nv: int) -> list:
@@ -507,6 +556,7 @@ def describe_mode(walk, spectrum: Spectrum, lin: Linearization, i: int, n: int, 
     return {"eigenvalue": [float(lam.real), float(lam.imag)],
             "largest_coordinates": [names[k] for k in order],
             "sole_translation_per_mass_weighted_motion": float(max(np.linalg.norm(S[3:] @ dq) for S in soles) / scale),
+            "sole_rotation_per_mass_weighted_motion": float(max(np.linalg.norm(S[:3] @ dq) for S in soles) / scale),
             "com_motion_per_mass_weighted_motion": float(np.linalg.norm(cent.J @ dq) / scale)}
 
 
@@ -689,6 +739,9 @@ def run_case(k_xi: float, robot=None, guess: tuple | None = None) -> tuple[dict,
         "relative_error_com_mode": [_rel(z.real, -1.0 / b) for z in com],
         "residue_share_dcm_mode": [spectrum.matches[f"dcm_{a}"].share for a in AXES],
         "residue_share_com_mode": [spectrum.matches[f"com_{a}"].share for a in AXES],
+        "dcm_response_modes": [spectrum.response_modes(f"dcm_{a}") for a in AXES],
+        "dcm_competing_mode": [describe_mode(nominal.walk, spectrum, nominal.lin, spectrum.competitor(f"dcm_{a}"),
+                                             n, nv, cent) for a in AXES],
         "centroidal_matrix": centroidal_matrices(spectrum, nominal.lin, cent, n, nv),
         "centroidal_matrix_formula": closed.nominal_matrix(k_xi, b)[np.ix_([0, 3], [0, 3])].tolist(),
         "max_real_other": max_other,
@@ -838,10 +891,16 @@ def step_study(loop: Loop, factors=(0.1, 10.0)) -> dict:
 # --------------------------------------------------------------------------- report
 def humanoid_robustness_report(k_xi_values=K_XI_VALUES, robot=None, *, simulate: bool = True,
                                steps: bool = True) -> tuple[dict, list]:
-    """``(json_dict, loops)``: every case of :func:`run_case`, the simulation check
-    (``SIM_K_XI``) and the step study (``SIM_K_XI``)."""
+    """``(json_dict, loops)``: every case of :func:`run_case`, the simulation check and the
+    step study (on ``SIM_K_XI``, or the given gain closest to it). ``robot``: a
+    :class:`~dcm_drake.robot_config.RobotConfig` (default: the shipped humanoid)."""
     wall0, cpu0 = time.perf_counter(), time.process_time()
-    order = sorted(k_xi_values, key=lambda k: abs(k - SIM_K_XI))  # the settled state once, then reused
+    k_xi_values = tuple(float(k) for k in k_xi_values)
+    if not k_xi_values or len(set(k_xi_values)) != len(k_xi_values):
+        raise InvalidInputError("k_xi", "give one or more distinct gains", list(k_xi_values))
+    # the checks run on SIM_K_XI if it is one of the gains, else on the gain closest to it
+    check_k = min(k_xi_values, key=lambda k: abs(k - SIM_K_XI))
+    order = sorted(k_xi_values, key=lambda k: abs(k - check_k))  # the settled state once, then reused
     cases, loops, guess = {}, {}, None
     for k in order:
         case, nominal, lag = run_case(k, robot, guess)
@@ -852,12 +911,12 @@ def humanoid_robustness_report(k_xi_values=K_XI_VALUES, robot=None, *, simulate:
                          "controller_step_relative": CONTROLLER_STEP, "neutral_rate": NEUTRAL_RATE,
                          "k_f_reference": KF_REFERENCE},
               "cases": [cases[k] for k in k_xi_values]}
-    if SIM_K_XI in loops and simulate:
-        nominal, lag = loops[SIM_K_XI]
-        report["simulation_check"] = simulation_check(SIM_K_XI, nominal, lag,
-                                                      cases[SIM_K_XI]["kf_crit_stab"]["linearized"], robot)
-    if SIM_K_XI in loops and steps:
-        report["step_study"] = step_study(loops[SIM_K_XI][0])
+    if simulate:
+        nominal, lag = loops[check_k]
+        report["simulation_check"] = simulation_check(check_k, nominal, lag,
+                                                      cases[check_k]["kf_crit_stab"]["linearized"], robot)
+    if steps:
+        report["step_study"] = {"k_xi": check_k, **step_study(loops[check_k][0])}
     report["runtime"] = {"wall_s": time.perf_counter() - wall0, "cpu_s": time.process_time() - cpu0}
     return report, loops
 
