@@ -33,9 +33,9 @@ control period* is linearized numerically:
   torques change a little and returns it unchanged -- a torque step of 1e-4 N m or less
   moves nothing (a zero difference quotient). Step study at k_xi = 4
   (:func:`step_study`, in the JSON): plant steps 3e-7 / 3e-5 change the Jacobian by
-  4e-4 / 5e-4 relative (noise ``~1/h`` below, truncation ``~h^2`` above) and the six
-  modes by 1e-5 / 5e-4; controller steps 1e-2 change both by 3e-8, 1e-4 shifts a mode by
-  3 % (SAP's dead band).
+  5e-4 / 2e-3 relative (noise ``~1/h`` below, truncation ``~h^2`` above) and the six
+  modes by 6e-6 / 5e-4; controller steps 1e-2 change both by 1e-7, 1e-4 shifts a mode by
+  7 % (SAP's dead band).
 - Continuous eigenvalues ``log(mu) / T``. The equilibrium is found from a settled
   standing state by Newton on the map in the modal basis; a few modes are *neutral*
   (``|lambda| < NEUTRAL_RATE``): the feet slide under a fixed CoM (SAP's regularized
@@ -864,6 +864,22 @@ def simulation_check(k_xi: float, nominal: Loop, lag: Loop, kf_crit: float, robo
             "pencil_order": PENCIL_ORDER, "runs": out}
 
 
+def kf_sweep(lag: Loop, kf_crit: float, count: int = 40, slowest: int = 12) -> dict:
+    """The ``slowest`` non-neutral eigenvalues of the loop with the lag over ``k_f`` from
+    ``0.3`` to ``10 k_f,crit,stab`` (Fig. 11 left on the whole body)."""
+    rows = [int(np.flatnonzero(lag.lin.keep == j)[0]) for j in lag.tick.offsets("force_lag")]
+    a_ref = lag_coefficient(KF_REFERENCE, lag.tick.period)
+    grid = np.geomspace(0.3 * kf_crit, 10.0 * kf_crit, count)
+    rows_out = []
+    for k_f in grid:
+        A = with_force_lag(lag.lin.A_d, rows, a_ref, lag_coefficient(k_f, lag.tick.period))
+        lam = continuous_eigenvalues(np.linalg.eigvals(A), lag.tick.period)
+        lam = lam[np.abs(lam) >= NEUTRAL_RATE]
+        lam = lam[np.argsort(-lam.real)][:slowest]
+        rows_out.append([_pair(z) for z in lam])
+    return {"k_xi": lag.k_xi, "b": lag.b, "k_f": grid.tolist(), "eigenvalues": rows_out}
+
+
 # --------------------------------------------------------------------------- step study
 def step_study(loop: Loop, factors=(0.1, 10.0)) -> dict:
     """The Jacobian's and the six modes' change when the steps are scaled by ``factors``
@@ -911,6 +927,7 @@ def humanoid_robustness_report(k_xi_values=K_XI_VALUES, robot=None, *, simulate:
                          "controller_step_relative": CONTROLLER_STEP, "neutral_rate": NEUTRAL_RATE,
                          "k_f_reference": KF_REFERENCE},
               "cases": [cases[k] for k in k_xi_values]}
+    report["kf_sweep"] = kf_sweep(loops[check_k][1], cases[check_k]["kf_crit_stab"]["linearized"])
     if simulate:
         nominal, lag = loops[check_k]
         report["simulation_check"] = simulation_check(check_k, nominal, lag,
@@ -922,40 +939,58 @@ def humanoid_robustness_report(k_xi_values=K_XI_VALUES, robot=None, *, simulate:
 
 
 def plot_spectrum(report: dict, path: Path) -> None:
-    """Fig. 11 style, over ``k_xi``: real and imaginary parts of the humanoid's slow
-    eigenvalues with the identified DCM and CoM modes and the lines of (33); right: the
-    bisected ``k_f,crit,stab`` against (46)."""
+    """Fig. 11 style. Left: the humanoid's slow eigenvalues over ``k_xi`` with the
+    identified DCM and CoM modes and the lines of (33). Middle: the loop with the force lag
+    over ``k_f`` (real parts) against the roots of (45). Right: the bisected
+    ``k_f,crit,stab`` against (46)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import NullFormatter, ScalarFormatter
 
     cases = report["cases"]
     k = np.array([c["k_xi"] for c in cases])
     b = cases[0]["b"]
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.6))
     grid = np.geomspace(min(k) / 1.5, max(k) * 1.5, 200)
-    for ax, part, label in ((axes[0], 0, "Re(lambda) [1/s]"), (axes[1], 1, "Im(lambda) [1/s]")):
-        for c in cases:
-            sp = np.array(c["spectrum"])
-            ax.plot(np.full(len(sp), c["k_xi"]), sp[:, part], "_", ms=14, color="0.6")
-        ax.plot([], [], "_", color="0.6", label="whole-body spectrum (Re > -60)")
-        dcm = np.array([c["eig_dcm_mode"] for c in cases])
-        com = np.array([c["eig_com_mode"] for c in cases])
-        for a, marker in enumerate("o^s"):
-            ax.plot(k, dcm[:, a, part], marker, mfc="none", color="tab:red", label=f"DCM mode {AXES[a]}")
-            ax.plot(k, com[:, a, part], marker, mfc="none", color="tab:blue", label=f"CoM mode {AXES[a]}")
-        if part == 0:
-            ax.plot(grid, -grid, "r--", lw=0.8, label="(33): -k_xi")
-            ax.axhline(-1.0 / b, color="b", ls="--", lw=0.8, label="(33): -1/b")
-            ax.set_ylim(-2.0 * max(k), 0.5)
+    ax = axes[0]
+    for c in cases:
+        sp = np.array(c["spectrum"])
+        ax.plot(np.full(len(sp), c["k_xi"]), sp[:, 0], "_", ms=14, color="0.6")
+    ax.plot([], [], "_", color="0.6", label="whole-body spectrum")
+    dcm = np.array([c["eig_dcm_mode"] for c in cases])
+    com = np.array([c["eig_com_mode"] for c in cases])
+    for a, marker in enumerate("o^s"):
+        ax.plot(k, dcm[:, a, 0], marker, mfc="none", color="tab:red", label=f"DCM mode {AXES[a]}")
+        ax.plot(k, com[:, a, 0], marker, mfc="none", color="tab:blue", label=f"CoM mode {AXES[a]}")
+    ax.plot(grid, -grid, "r--", lw=0.8, label="(33): -k_xi")
+    ax.axhline(-1.0 / b, color="b", ls="--", lw=0.8, label="(33): -1/b")
+    ax.set_ylim(-1.6 * max(k), 0.5)
+    ax.set_xlabel("k_xi [1/s]")
+    ax.set_ylabel("Re(lambda) [1/s]")
+    ax.set_title("humanoid standing: eigenvalues over k_xi")
+    ax.legend(fontsize=6, loc="lower left", ncol=2)
+    sweep = report.get("kf_sweep")
+    ax = axes[1]
+    if sweep:
+        kf = np.array(sweep["k_f"])
+        for k_f, lam in zip(kf, sweep["eigenvalues"]):
+            lam = np.array(lam)
+            ax.plot(np.full(len(lam), k_f), lam[:, 0], "o", mfc="none", ms=4, color="k")
+        ax.plot([], [], "ko", mfc="none", ms=4, label="whole body (slowest 12)")
+        dense = np.geomspace(kf[0], kf[-1], 400)
+        roots = np.array([np.roots(closed.force_lag_characteristic_polynomial(sweep["k_xi"], sweep["b"], v))
+                          for v in dense])
+        ax.plot(np.repeat(dense, 3), roots.real.ravel(), ".", ms=1.2, color="tab:blue", label="roots of (45)")
+        crit = next(c for c in cases if c["k_xi"] == sweep["k_xi"])["kf_crit_stab"]
+        ax.axvline(crit["linearized"], color="tab:red", label=f"bisected {crit['linearized']:.3f}")
+        ax.axvline(crit["formula"], color="k", ls=":", label=f"(46) {crit['formula']:.3f}")
         ax.axhline(0.0, color="0.5", lw=0.6)
-        ax.set_xscale("log")
-        ax.set_xlabel("k_xi [1/s]")
-        ax.set_ylabel(label)
-        ax.grid(True, which="both", alpha=0.3)
-    axes[0].legend(fontsize=6, loc="lower left", ncol=2)
-    axes[0].set_title("humanoid standing: real parts")
-    axes[1].set_title("imaginary parts")
+        ax.set_xlabel("k_f [1/s]")
+        ax.set_ylabel("Re(lambda) [1/s]")
+        ax.set_ylim(-1.6 * max(k), 2.0)
+        ax.set_title(f"Fig. 11 left on the humanoid, k_xi = {sweep['k_xi']:g}")
+        ax.legend(fontsize=7, loc="lower left")
     ax = axes[2]
     ax.plot(grid, [closed.kf_crit_stab(g, b) for g in grid], color="tab:red", label="k_f,crit,stab (46)")
     ax.axhline(1.0 / b, color="tab:red", ls="--", lw=0.8, label="1/b (Remark 6)")
@@ -965,12 +1000,17 @@ def plot_spectrum(report: dict, path: Path) -> None:
         for r in sim["runs"]:
             ax.plot(sim["k_xi"], r["k_f"], "g^" if r["stable"] else "rv",
                     label=f"simulated k_f: growth {r['growth_rate_simulated']:+.3f} 1/s")
-    ax.set_xscale("log")
     ax.set_xlabel("k_xi [1/s]")
     ax.set_ylabel("k_f [1/s]")
     ax.set_title(f"critical force lag (b = {b:.4f} s)")
-    ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=7)
+    for ax in axes:
+        ax.set_xscale("log")
+        ax.xaxis.set_major_formatter(ScalarFormatter())
+        ax.xaxis.set_minor_formatter(NullFormatter())
+        ax.grid(True, which="both", alpha=0.3)
+    for ax in (axes[0], axes[2]):
+        ax.set_xticks(k)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
