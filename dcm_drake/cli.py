@@ -6,6 +6,7 @@
     dcm-walk pip --plots out/pip
     dcm-walk fig9 --plots out/fig9
     dcm-walk robustness --plots out/robustness
+    dcm-walk robustness --humanoid --out out/humanoid_robustness
     dcm-walk bench --out out/bench
     dcm-walk sweep pushes --model pip --runs 200 --jobs 2 --out out/sweep_pip
 
@@ -189,6 +190,14 @@ def build_parser() -> argparse.ArgumentParser:
                    help="DCM gain [1/s], repeatable (default: 1 2 3 5 10)")
     g.add_argument("--fig11-k-xi", type=float, metavar="K",
                    help="the gain of Fig. 11 left/mid; one of the --k-xi gains (default 3 if given, else the first)")
+    g.add_argument("--humanoid", action="store_true",
+                   help="linearize the whole-body loop instead (the humanoid standing in double support; default "
+                   "gains 2 4 8): its modes against (33), k_f,crit,stab against (46), the equilibrium shifts (40), "
+                   "(43), growth rates simulated for one stable and one unstable k_f; writes "
+                   "humanoid_robustness.json (--out) and humanoid_fig11.png (--plots, else --out); about a minute "
+                   "of CPU")
+    g.add_argument("--robot", type=Path, metavar="FILE",
+                   help="with --humanoid: the robot config YAML (default: the shipped humanoid)")
     _add_common(p, plots="write fig11.png (eigenvalues over k_f, critical k_f over k_xi) and fig12.png "
                 "(eigenvalues over the mass error)", log=None, out="write robustness.json",
                 quiet="print only the table and the written paths")
@@ -718,6 +727,10 @@ def cmd_fig9(args) -> int:
 # robustness
 # ---------------------------------------------------------------------------------------------
 def cmd_robustness(args) -> int:
+    if args.humanoid:
+        return cmd_robustness_humanoid(args)
+    if args.robot is not None:
+        raise InvalidInputError("--robot", "needs --humanoid (the reduced loop has no robot)", str(args.robot))
     out = _Output(args.quiet)
     from dcm_drake.experiments.robustness import B, K_XI_VALUES, format_table, robustness_report
 
@@ -753,6 +766,39 @@ def cmd_robustness(args) -> int:
         out.wrote(args.plots / "fig11.png")
         plot_fig12(cases, args.plots / "fig12.png")
         out.wrote(args.plots / "fig12.png")
+    out.print_written()
+    return EXIT_OK
+
+
+def cmd_robustness_humanoid(args) -> int:
+    """``dcm-walk robustness --humanoid``: :mod:`dcm_drake.experiments.humanoid_robustness`."""
+    from dcm_drake.experiments.humanoid_robustness import (K_XI_VALUES, format_table, humanoid_robustness_report,
+                                                           plot_spectrum)
+    from dcm_drake.robot_config import load_robot_config
+
+    out = _Output(args.quiet)
+    gains = tuple(args.k_xi) if args.k_xi else K_XI_VALUES
+    for k in gains:
+        check_positive_option("--k-xi", k, "1/s")
+    if len(set(gains)) != len(gains):
+        raise InvalidInputError("--k-xi", "must not repeat a gain", list(gains))
+    if args.fig11_k_xi is not None:
+        raise InvalidInputError("--fig11-k-xi", "applies to the reduced loop only (not with --humanoid)",
+                                args.fig11_k_xi)
+    robot = load_robot_config(args.robot) if args.robot is not None else None
+    check_outputs(args)
+    out.note(f"linearizing the standing humanoid's closed loop for k_xi = {', '.join(f'{k:g}' for k in gains)} ...")
+    report, _ = humanoid_robustness_report(gains, robot)
+    out.result(format_table(report))
+    if args.out:
+        args.out.mkdir(parents=True, exist_ok=True)
+        (args.out / "humanoid_robustness.json").write_text(json.dumps(report, indent=2))
+        out.wrote(args.out / "humanoid_robustness.json")
+    folder = args.plots or args.out
+    if folder:
+        folder.mkdir(parents=True, exist_ok=True)
+        plot_spectrum(report, folder / "humanoid_fig11.png")
+        out.wrote(folder / "humanoid_fig11.png")
     out.print_written()
     return EXIT_OK
 

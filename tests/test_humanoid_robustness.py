@@ -240,3 +240,21 @@ def test_simulated_growth_rates_match_the_dominant_eigenvalue(report):
         # (either member of the complex pair)
         derived, direct = r["dominant_eigenvalue_from_reference_lag"], r["dominant_eigenvalue"]
         assert complex(derived[0], abs(derived[1])) == pytest.approx(complex(direct[0], abs(direct[1])), rel=1e-3)
+
+
+# --------------------------------------------------------------------------- command line
+@pytest.mark.parametrize("argv, words", [
+    (["robustness", "--robot", "x.yaml"], "--robot"),
+    (["robustness", "--humanoid", "--k-xi", "0"], "--k-xi"),
+    (["robustness", "--humanoid", "--k-xi", "2", "--k-xi", "2"], "--k-xi"),
+    (["robustness", "--humanoid", "--fig11-k-xi", "3"], "--fig11-k-xi"),
+    (["robustness", "--humanoid", "--robot", "missing.yaml"], "missing.yaml"),
+])
+def test_humanoid_robustness_bad_options_exit_2(argv, words, capsys, tmp_path, monkeypatch):
+    from dcm_drake.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    code = main(list(argv))
+    _, err = capsys.readouterr()
+    assert code == 2
+    assert words in err
