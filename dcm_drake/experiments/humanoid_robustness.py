@@ -367,10 +367,12 @@ def central_jacobian(tick: ClosedLoopTick, ref: FullState, keep, h: float,
 
 
 def find_equilibrium(tick: ClosedLoopTick, x0: FullState, lin: Linearization | None = None,
-                     iterations: int = NEWTON_ITERATIONS, tol: float = NEWTON_TOL) -> tuple[FullState, list, Linearization]:
+                     iterations: int = NEWTON_ITERATIONS,
+                     tol: float = NEWTON_TOL) -> tuple[FullState, list, Linearization, np.ndarray]:
     """Newton (chord) iterations for the fixed point of the tick map from ``x0``, with the
     Jacobian ``lin`` (computed at ``x0`` if ``None``); neutral modes left out. Returns the
-    fixed point, the history of step norms, and the Jacobian used."""
+    fixed point, the history of step norms (largest component), the Jacobian used and the
+    first step (full ``z``)."""
     if lin is None:
         lin = linearize(tick, x0)
     x = x0.copy()
