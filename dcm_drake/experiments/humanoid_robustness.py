@@ -47,9 +47,9 @@ control period* is linearized numerically:
 
 Model errors: the equilibrium shift of the true DCM under a CoM measurement offset (40)
 and a mass estimate error (43): one Newton step of the perturbed loop from the nominal
-equilibrium with the nominal Jacobian (first order in the error; iterating does not
-converge, the stiction of the feet is not linear at the centimetre scale);
-``k_f,crit,stab`` by bisection on the
+equilibrium with the nominal Jacobian (first order in the error; iterating that chord
+step diverged for the 1 cm CoM offset, the QP failing at the fourth step, so the figure
+is the first step); ``k_f,crit,stab`` by bisection on the
 linearized spectrum of the loop with the force lag (44) against (46). The lag enters the
 map only through the lag's own update ``F+ = a F + (1 - a) F_c`` (``a = exp(-k_f T)``), so
 the Jacobian at one ``k_f`` gives it at every ``k_f`` (:func:`with_force_lag`; checked
@@ -697,8 +697,8 @@ def equilibrium_shift(nominal: Loop, robot=None, **error) -> dict:
     linearized: one Newton step for the fixed point of the perturbed loop, from the
     nominal equilibrium with the nominal Jacobian, ``dz = -(A_d - I)^-1 (f_err(x*) - x*)``
     (neutral modes left out). ``linearized``: the DCM change ``C_xi dz``; ``evaluated``:
-    the true DCM error of the state ``x* + dz``. (Iterating the step does not converge:
-    the feet's stiction modes are not linear at the centimetre scale.)"""
+    the true DCM error of the state ``x* + dz``. (Iterating the chord step diverged for
+    the 1 cm CoM offset: the QP failed at the fourth step.)"""
     loop = Loop(nominal.k_xi, robot, **error)
     x0 = loop.state_from(nominal, nominal.x)
     r = loop.tick.local(x0, loop.tick.step(x0))[nominal.lin.keep]
