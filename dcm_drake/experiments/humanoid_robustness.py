@@ -83,9 +83,9 @@ Measured (the shipped humanoid, b = 0.2914 s; ``dcm-walk robustness --humanoid``
 - Simulated growth rates (k_xi = 4, k_f = 0.5 and 2 k_f,crit,stab): +0.3344 and
   -0.8143 1/s against the dominant eigenvalues +0.3337 +- 2.819i and -0.8158 +- 4.881i
   (0.2 %).
-- Runtime of ``dcm-walk robustness --humanoid``: 97 s CPU (one process, one core) for
-  the three gains with the simulation check and the step study; 320 s wall on a machine
-  whose 2 cores carried a load average of 11 at the time.
+- Runtime of ``dcm-walk robustness --humanoid``: 78-97 s CPU (one process, one core;
+  two runs) for the three gains with the simulation check and the step study; 320-340 s
+  wall on a machine whose 2 cores carried a load average of 11 at the time.
 """
 
 from __future__ import annotations
