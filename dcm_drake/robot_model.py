@@ -48,6 +48,7 @@ __all__ = [
     "com_height_standing",
     "combined_friction",
     "non_foot_contacts",
+    "last_load_report",
 ]
 
 SIDES = ("left", "right")
@@ -124,18 +125,28 @@ def add_robot(plant: MultibodyPlant, config: RobotConfig, *, model_name_prefix: 
         _check_model_contact(config, path, instance, plant)
     _set_actuators(plant, config, instance, effort_limits, report)
     check_robot_config(plant, config, instance)
+    global _LAST_REPORT
+    _LAST_REPORT = report.summary()
     if with_geometry:
-        _log_once(report)
+        _log_once(_LAST_REPORT)
     return instance
 
 
 _LOGGED: set[str] = set()
+_LAST_REPORT: list[str] = []
 
 
-def _log_once(report) -> None:
+def last_load_report() -> list[str]:
+    """The lines :func:`add_robot` reported for the model it loaded last (what the loader
+    changed, Drake's warnings: one line per kind). They are logged (logger
+    ``dcm_drake.robot``) once per process, for a plant with geometry."""
+    return list(_LAST_REPORT)
+
+
+def _log_once(lines) -> None:
     from dcm_drake.robot_loader import logger
 
-    for line in report.summary():
+    for line in lines:
         if line not in _LOGGED:
             _LOGGED.add(line)
             logger.warning(line)
