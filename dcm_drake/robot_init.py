@@ -40,6 +40,7 @@ MOVABLE = ("revolute", "continuous", "prismatic")
 
 @dataclass
 class DraftFoot:
+    sole_world: list[float]  # the sole frame's origin in the zero configuration
     body: str
     sole_frame: str
     sole_offset: list[float] | None
@@ -329,7 +330,8 @@ def _draft_foot(side, urdf, root, plant, context, foot_body, lowest, leg, X_W, p
         pitch = [j for j in leg if hasattr(j, "revolute_axis") and abs(
             X_W[j.child_body().index()].rotation().multiply(j.revolute_axis())[1]) > 0.9] or leg
         knee = min(pitch, key=lambda j: abs(X_W[j.child_body().index()].translation()[2] - middle)).name()
-    return DraftFoot(foot_body.name(), sole_name, offset, np.round(corners, 4).tolist(), round(float(length), 4),
+    sole_world = X_WF.multiply(X_FS.translation()).tolist()
+    return DraftFoot(sole_world, foot_body.name(), sole_name, offset, np.round(corners, 4).tolist(), round(float(length), 4),
                      round(float(width), 4), [j.name() for j in leg], knee, source)
 
 
@@ -417,7 +419,11 @@ def _yaml(urdf: Path, out_dir: Path, packages, base: str, torso: str, feet, orde
     add("")
     add("mu: 1.0")
     add("")
-    add("scenario_defaults: {}")
+    width = abs(feet["left"].sole_world[1] - feet["right"].sole_world[1])
+    add("# The scenario keys this robot needs where a scenario leaves them out; step_width: the")
+    add("# distance of the sole centres in the zero configuration.")
+    add("scenario_defaults:")
+    add(f"  plan: {{step_width: {_fmt(round(width, 3))}}}")
     return "\n".join(out) + "\n"
 
 
