@@ -172,6 +172,9 @@ def summarize(walk: HumanoidWalk, logs, *, wall_time: float, fall_time: float | 
     _, forces = logs["foot_forces"]
     nq = walk.control_model.nq
     walking = t >= walk.settings.start_time
+    standing = bool(len(t)) and not np.any(walking)  # the walk never started: the robot stood
+    if standing:  # the whole run counts (a standing run: plan of zero steps)
+        walking = np.ones(len(t), dtype=bool)
     err = np.linalg.norm(dcm - dcm_d, axis=1)[walking] if np.any(walking) else np.zeros(1)
     # Footholds: the sole at touchdown vs the plan.
     errors, steps_done = [], 0
@@ -196,6 +199,8 @@ def summarize(walk: HumanoidWalk, logs, *, wall_time: float, fall_time: float | 
         other = plan.steps[-2] if plan.n_steps > 1 else plan.first_stance_foot
         mid1 = 0.5 * (last.position + other.position)
         dyaw = 0.5 * (last.yaw + other.yaw) - yaw0
+        if standing:  # it should stand where it started
+            mid1, dyaw = mid0, 0.0
         c, s = math.cos(dyaw), math.sin(dyaw)
         off = p0[:2] - mid0[:2]
         expected = mid1[:2] + np.array([c * off[0] - s * off[1], s * off[0] + c * off[1]])
@@ -208,7 +213,8 @@ def summarize(walk: HumanoidWalk, logs, *, wall_time: float, fall_time: float | 
     jump = float(np.abs(np.diff(fz, axis=0)).max()) if len(fz) > 1 else 0.0
     solve = status[:, 1][status[:, 1] > 0] if len(status) else np.zeros(1)
     sim_time = float(t[-1]) if len(t) else 0.0
-    return {
+    extra = standing_summary(walk, logs, fall_time) if standing else {}
+    return extra | {
         "fell": fall_time is not None,
         "steps_completed": int(steps_done),
         "dcm_error_rms": float(np.sqrt(np.mean(err ** 2))),
@@ -220,6 +226,33 @@ def summarize(walk: HumanoidWalk, logs, *, wall_time: float, fall_time: float | 
         "qp_solve_ms_p99": float(np.percentile(solve, 99)),
         "real_time_factor": sim_time / wall_time if wall_time > 0 else math.nan,
         "max_foot_force_jump_N": jump,
+    }
+
+
+def standing_summary(walk: HumanoidWalk, logs, fall_time: float | None) -> dict:
+    """What a standing run (the walk never starts) measures: the CoM's drift from where it
+    started (largest and at the end, horizontal, and its height change), the DCM error
+    (in the summary's ``dcm_error_*``: over the whole run) and the vertical foot forces
+    (each foot's mean share of the weight, the smallest force on a foot, over the last
+    second)."""
+    t, com = logs["com"]
+    _, forces = logs["foot_forces"]
+    if fall_time is not None:
+        keep = t <= fall_time
+        t, com, forces = t[keep], com[keep], forces[keep]
+    drift = np.linalg.norm(com[:, :2] - com[0, :2], axis=1)
+    weight = walk.mass * walk.settings.g
+    last = t >= t[-1] - 1.0
+    fz = np.column_stack([forces[:, 2], forces[:, 5]])[last]
+    return {
+        "standing": True,
+        "com_drift_max": float(drift.max()),
+        "com_drift_final": float(drift[-1]),
+        "com_height_change_final": float(com[-1, 2] - com[0, 2]),
+        "foot_force_share_left": float(fz[:, 0].mean() / weight),
+        "foot_force_share_right": float(fz[:, 1].mean() / weight),
+        "foot_force_min_N": float(fz.min()),
+        "foot_force_total_over_weight": float(fz.sum(axis=1).mean() / weight),
     }
 
 
