@@ -9,13 +9,15 @@ variant)::
     name: flat                    # used in the names of the files a run writes (default: file stem)
     description: ""
     robot: ""                     # robot config YAML (models/humanoid/humanoid.yaml if ""),
-                                  # relative to the scenario file's folder
+                                  # relative to the scenario file's folder, or a shipped
+                                  # robot: humanoid, talos, g1. Its config's scenario_defaults
+                                  # apply where this file leaves a key out (dcm_drake.scenario_robot)
     terrain: !FlatGround {}       # or !Staircase {height_differences: [0.12, ...], tread_depth: 0.3,
                                   #                first_tread_x: 0.3, width: 1.2}
                                   # or !BlockField {n_columns: 10, block_length: 0.3, block_width: 0.19,
                                   #                 lanes: 2, height_range: 0.05, x_start: 0.15, seed: 0}
     plan: !StraightWalk           # straight along +x (on a terrain: lifted onto its surface)
-      n_steps: 10
+      n_steps: 10                 # 0: the robot stands for simulation.duration (default 5 s)
       step_length: 0.3
       step_width: 0.19
       first_step_length: null     # null: step_length
@@ -30,6 +32,7 @@ variant)::
     #     - {side: right, position: [0.3, -0.095, 0], yaw: 0, duration: null}  # null: timing.t_step
     timing: {t_step: 0.8, t_ds: 0.2, alpha_ds_ini: 0.5, alpha_ht: 0.5, t_initial_transfer: 0.8}
     foot: {length: 0.22, width: 0.10, heel_ecmp_offset: -0.05, toe_ecmp_offset: 0.05}   # FootGeometry
+                                  # length, width: default the robot's sole; all inside it
     limits: {max_step_length: 0.9, max_step_width: 0.6, min_step_width: 0.0,
              max_step_height: 0.3, max_yaw_change: 1.0}                                   # PlanLimits
     controller:
@@ -107,12 +110,14 @@ def resolve_scenario_path(name_or_path: str | Path) -> Path:
                             f"{', '.join(shipped)})")
 
 
-def load_scenario(path: str | Path, overrides=(), *, where: str | None = None) -> Scenario:
+def load_scenario(path: str | Path, overrides=(), *, where: str | None = None, robot: str | None = None) -> Scenario:
     """Load, validate and check-convert a scenario file (see the module doc).
 
     ``overrides``: ``(key, value)`` pairs applied to the file's data before validation
     (:func:`apply_override`; ``value`` as it would be written in YAML, parsed). Relative
     paths in the file resolve against its folder; ``robot`` is absolute afterwards.
+    ``robot``: walk this robot instead (a shipped name or a config file), its
+    ``scenario_defaults`` above the file's keys (:mod:`dcm_drake.scenario_robot`).
     """
     from dcm_drake.scenario_yaml import apply_override, read_yaml
 
@@ -121,6 +126,8 @@ def load_scenario(path: str | Path, overrides=(), *, where: str | None = None) -
     data = read_yaml(path, where)
     if data is None:
         data = {}
+    if robot is not None:
+        data = use_robot(data, robot)
     for key, value in overrides:
         data = apply_override(data, key, value, where)
     return scenario_from_data(data, where=where, base_dir=path.resolve().parent,
@@ -134,6 +141,7 @@ def scenario_from_data(data, *, where: str = "scenario", base_dir: str | Path | 
     from pydrake.common.yaml import yaml_dump, yaml_load_typed
 
     from dcm_drake.scenario_bounds import validate_scenario
+    from dcm_drake.scenario_robot import apply_robot_defaults
     from dcm_drake.scenario_schema import Scenario
     from dcm_drake.scenario_setup import walk_setup
     from dcm_drake.scenario_yaml import _one_line, check_schema
@@ -141,6 +149,9 @@ def scenario_from_data(data, *, where: str = "scenario", base_dir: str | Path | 
     if isinstance(data, dict) and "pip" in data:
         raise InvalidInputError(f"{where}: pip", "unknown key: this is a PIP scenario (run it with `dcm-walk pip "
                                 "--scenario FILE`)")
+    if isinstance(data, dict) and "robot" in data:
+        check_schema(Scenario, {"robot": data["robot"]}, where)
+    data, _ = apply_robot_defaults(data, base_dir=base_dir, where=where)  # the robot's defaults under the file's
     check_schema(Scenario, data, where)
     try:
         text = yaml_dump(data)
@@ -158,6 +169,21 @@ def scenario_from_data(data, *, where: str = "scenario", base_dir: str | Path | 
     validate_scenario(scenario, where)
     walk_setup(scenario, where=where)
     return scenario
+
+
+def use_robot(data, robot: str | Path):
+    """Scenario ``data`` for ``robot`` (a shipped name or a config file, relative to the
+    working folder): ``robot`` set, the robot's ``scenario_defaults`` above the file's keys."""
+    from dcm_drake.robot_config import SHIPPED_ROBOTS, resolve_robot
+    from dcm_drake.scenario_robot import apply_robot_defaults
+
+    resolve_robot(robot)  # a shipped name or a .yaml file
+    if not isinstance(data, dict):
+        return data
+    name = str(robot)
+    data = dict(data, robot=name if name in SHIPPED_ROBOTS else str(Path(name).resolve()))
+    data, _ = apply_robot_defaults(data, robot_wins=True, where="--robot")
+    return data
 
 
 def dump_scenario(scenario: Scenario) -> str:

@@ -64,7 +64,7 @@ def validate_scenario(s: Scenario, where: str = "scenario") -> None:
     # Plan
     p = s.plan
     if isinstance(p, StraightWalk):
-        c.int_range("plan.n_steps", p.n_steps, 1, MAX_STEPS)
+        c.int_range("plan.n_steps", p.n_steps, 0, MAX_STEPS)  # 0: standing
         c.positive("plan.step_width", p.step_width, "m")
         c.choice("plan.first_foot", p.first_foot, SIDES)
     elif isinstance(p, TerrainSteps):

@@ -2,6 +2,7 @@
 the footstep plan (its own errors named as scenario keys), the settings, the pushes and
 the duration."""
 
+import dataclasses
 import math
 import re
 
@@ -12,6 +13,9 @@ from dcm_drake.scenario_bounds import _Checker
 from dcm_drake.scenario_schema import (BlockField, Footholds, Scenario, Staircase, StraightWalk, TerrainSteps,
                                        WalkSetup, source_fields)
 
+
+#: [s] How long a plan of zero steps stands when ``simulation.duration`` is null.
+STANDING_DURATION = 5.0
 
 _PLAN_FIELDS = (  # FootstepPlan field -> scenario key, for the messages of the plan's validation
     (r"^FootstepPlan\.foot\.", "foot."),
@@ -55,9 +59,11 @@ def _make_plan(s: Scenario, terrain, where: str):
     if isinstance(p, StraightWalk):
         args = dict(first_step_length=p.first_step_length, first_foot=p.first_foot, close_feet=p.close_feet,
                     t_step=tm.t_step, **timing)
+        # A standing run (n_steps 0) has a plan of one step that never starts (walk_setup).
+        n_steps = max(p.n_steps, 1)
         if terrain is None:
-            return straight_walk(p.n_steps, p.step_length, p.step_width, **args)
-        return on_height_field(terrain.height, p.n_steps, p.step_length, p.step_width, **args)
+            return straight_walk(n_steps, p.step_length, p.step_width, **args)
+        return on_height_field(terrain.height, n_steps, p.step_length, p.step_width, **args)
     if isinstance(p, TerrainSteps):
         # only a Staircase takes a step width (the bounds refuse one on a BlockField); null: its default
         width = {} if p.step_width is None else {"step_width": p.step_width}
@@ -105,14 +111,23 @@ def walk_setup(scenario: Scenario, *, where: str = "scenario", robot=None) -> Wa
         if error.field.startswith(f"{where}: "):
             raise
         raise _plan_error(error, s, where) from None
+    from dcm_drake.scenario_robot import check_foot_for_robot
+
+    check_foot_for_robot(s, robot, where)
     ct, sim = s.controller, s.simulation
     settings = WalkSettings(**source_fields(ct), **source_fields(sim), weights=QpWeights(**source_fields(s.weights)),
                             gains=TaskGains(**source_fields(s.gains)))
+    standing = isinstance(s.plan, StraightWalk) and s.plan.n_steps == 0
+    if standing:  # the walk never starts: the robot stands for the run's duration
+        stand = sim.duration if sim.duration is not None else STANDING_DURATION
+        settings = dataclasses.replace(settings, start_time=stand + 1.0)
     try:
         check_generator_for_plan(make_generator(ct.generator, 1.0, ct.g), plan)
     except InvalidInputError as error:
         raise _plan_error(error, s, where) from None
     duration = sim.duration if sim.duration is not None else plan_duration(plan, settings) + sim.settle
+    if standing:
+        duration = sim.duration if sim.duration is not None else STANDING_DURATION
     if not math.isfinite(duration):
         c.fail("simulation.duration", "the run must end (finite duration)", duration)
     source = "simulation.duration" if sim.duration is not None else "the plan plus simulation.settle"

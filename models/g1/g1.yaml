@@ -146,7 +146,9 @@ knee_joints:
 
 mu: 1.0
 
-# Scenario keys G1 needs where a scenario leaves them out (see the README, "Your own
-# robot"): 0.2 m steps suit its 0.6 m legs.
+# Scenario keys G1 needs where a scenario leaves them out (with --robot: over the
+# scenario's; README, "Your own robot"): 0.2 m steps suit its 0.6 m legs; step_width: the
+# distance of the sole centres in the nominal posture. Timing, delta_z_vrp (null = the
+# CoM height of the standing pose, 0.67 m) and the gains: the controller's defaults.
 scenario_defaults:
-  plan: {step_length: 0.2}
+  plan: {step_length: 0.2, step_width: 0.237}

@@ -154,7 +154,11 @@ knee_joints:
 
 mu: 1.0
 
-# Scenario keys Talos needs where a scenario leaves them out (see the README, "Your own
-# robot"). t_step 1.0 s: at 0.8 s the stance foot tipped toe-up late in single support.
+# Scenario keys Talos needs where a scenario leaves them out (with --robot: over the
+# scenario's; README, "Your own robot"). step_width: the distance of the sole centres in
+# the half-sitting posture. t_step 1.0 s: slower steps for the 90 kg robot (0.8 s walks
+# too, see the README). delta_z_vrp and the gains: the controller's defaults suit it
+# (delta_z_vrp null = the CoM height of the standing pose, 0.88 m).
 scenario_defaults:
+  plan: {step_width: 0.17}
   timing: {t_step: 1.0, t_ds: 0.2}
