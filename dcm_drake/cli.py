@@ -3,6 +3,8 @@
     dcm-walk walk flat --plots out/flat --record out/flat.html
     dcm-walk walk stairs --generator ht --log out/stairs.csv
     dcm-walk walk --scenario my_walk.yaml --set controller.k_xi=3 --meshcat
+    dcm-walk walk flat --robot talos --record out/talos.html
+    dcm-walk robot init my_robot.urdf --srdf my_robot.srdf --out my_robot.yaml
     dcm-walk pip --plots out/pip
     dcm-walk fig9 --plots out/fig9
     dcm-walk robustness --plots out/robustness
@@ -107,6 +109,10 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--seed", type=int, metavar="N",
                    help="random seed of the scenario: the block heights of a !BlockField terrain (rough); "
                    "scenarios without a random element ignore it")
+    g.add_argument("--robot", metavar="NAME|FILE.yaml",
+                   help="walk this robot: humanoid (the default), talos, g1 (PAL Talos, Unitree G1: pip install "
+                   "'dcm_drake[robots]') or a robot config file; its scenario_defaults (timing, step sizes, ...) "
+                   "replace the scenario's")
     g.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", dest="overrides",
                    help="override a scenario key (VALUE in YAML), repeatable; e.g. --set controller.k_xi=3 "
                    "--set 'perturbations.pushes=[{t_start: 2, duration: 0.1, force: [0, 100, 0]}]'")
@@ -222,6 +228,11 @@ def build_parser() -> argparse.ArgumentParser:
     from dcm_drake.cli_sweep import add_sweep_parser
 
     add_sweep_parser(sub)
+
+    # ---- robot -----------------------------------------------------------------------------
+    from dcm_drake.robot_init import add_robot_command
+
+    add_robot_command(sub, parser_class=_Parser, formatter_class=_Formatter)
     return parser
 
 
@@ -384,6 +395,12 @@ def cmd_walk(args) -> int:
         scenario_from_data(data, where=where)  # raises: the file must hold a mapping
     from dcm_drake.scenario_yaml import apply_override
 
+    if args.robot is not None:
+        from dcm_drake.robot_config import resolve_robot
+        from dcm_drake.scenario import use_robot
+
+        resolve_robot(args.robot)  # a shipped name or a .yaml file
+        data = use_robot(data, args.robot)
     for key, value in _overrides(args):
         data = apply_override(data, key, value, f"{where} (--set)")
     if args.generator is not None:
@@ -472,6 +489,11 @@ def print_walk_summary(summary: dict, title: str) -> None:
         value = summary[key]
         text = f"{value:.4g}" if isinstance(value, float) else str(value)
         print(f"  {key:24s} {text}")
+    if summary.get("standing"):
+        print("  standing (a plan of zero steps): the DCM error over the whole run;")
+        for key in ("com_drift_max", "com_drift_final", "com_height_change_final", "foot_force_share_left",
+                    "foot_force_share_right", "foot_force_min_N", "foot_force_total_over_weight"):
+            print(f"  {key:24s} {summary[key]:.4g}")
     if summary.get("fell"):
         print(f"  fell at t = {summary['fall_time']:.3f} s: {summary['fall_cause']}")
 

@@ -40,6 +40,12 @@ def robot_config_path(name: str, base_dir: str | Path | None) -> Path:
     return path
 
 
+def _shipped() -> list[str]:
+    from dcm_drake.robot_config import SHIPPED_ROBOTS
+
+    return list(SHIPPED_ROBOTS)
+
+
 def _first_tags() -> dict[str, str]:
     from dcm_drake.scenario_schema import Scenario
 
@@ -89,7 +95,7 @@ def robot_defaults(config) -> dict:
     return defaults
 
 
-def apply_robot_defaults(data, *, base_dir=None, robot_wins: bool = False):
+def apply_robot_defaults(data, *, base_dir=None, robot_wins: bool = False, where: str = "scenario"):
     """``data`` (untyped scenario data) with its robot's defaults merged in (see the module
     doc), ``robot`` made an absolute path; returns ``(data, robot config)``. ``data`` that
     is not a mapping is returned as it is (the schema check names it)."""
@@ -101,12 +107,15 @@ def apply_robot_defaults(data, *, base_dir=None, robot_wins: bool = False):
     if not isinstance(name, str):
         return data, None  # the schema check names it
     path = robot_config_path(name, base_dir)
+    if not Path(path).is_file():
+        raise InvalidInputError(f"{where}: robot", f"robot config file not found (a shipped robot: "
+                                f"{', '.join(_shipped())}, or a config file)", str(path))
     config = load_robot_config(path)
     defaults = robot_defaults(config)
     tags = _first_tags()
     merged = _merge(data, defaults, tags) if robot_wins else _merge(defaults, data, tags)
     if name:
-        merged["robot"] = str(Path(path).resolve())
+        merged["robot"] = str(path)
     return merged, config
 
 

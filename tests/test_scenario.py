@@ -181,7 +181,7 @@ def _field(data, where="bad.yaml"):
     ({"plan": {"_tag": "!Spiral"}}, "plan", "unknown type tag"),
     ({"plan": {"_tag": "!TerrainSteps"}}, "plan", "terrain"),
     ({"plan": {"step_length": 2.0}}, "plan", "max_step_length"),
-    ({"plan": {"n_steps": 0}}, "plan.n_steps", "integer"),
+    ({"plan": {"n_steps": -1}}, "plan.n_steps", "integer"),
     ({"plan": {"n_steps": 10 ** 9}}, "plan.n_steps", "integer"),
     ({"plan": {"n_steps": 2.5}}, "plan.n_steps", "integer"),
     ({"plan": {"close_feet": "yes please"}}, "plan.close_feet", "true or false"),
