@@ -56,9 +56,10 @@ def _first_tags() -> dict[str, str]:
     return tags
 
 
-def _merge(base: dict, top: dict, tags: dict[str, str] | None = None) -> dict:
+def _merge(base: dict, top: dict, tags: dict[str, str] | None = None, keep_base_variant: bool = False) -> dict:
     """``top`` over ``base`` (mappings merged key by key; for variant sections named in
-    ``tags`` only if both are the same variant, otherwise ``top``'s section wins whole)."""
+    ``tags`` only if both are the same variant, otherwise the scenario's section wins
+    whole: ``top``'s, or ``base``'s if ``keep_base_variant``)."""
     out = copy.deepcopy(base)
     for key, value in top.items():
         old = out.get(key)
@@ -66,7 +67,8 @@ def _merge(base: dict, top: dict, tags: dict[str, str] | None = None) -> dict:
             if tags is not None and key in tags:
                 first = tags[key]
                 if old.get("_tag", first) != value.get("_tag", first):
-                    out[key] = copy.deepcopy(value)
+                    if not keep_base_variant:
+                        out[key] = copy.deepcopy(value)
                     continue
             out[key] = _merge(old, value)
         else:
@@ -113,7 +115,7 @@ def apply_robot_defaults(data, *, base_dir=None, robot_wins: bool = False, where
     config = load_robot_config(path)
     defaults = robot_defaults(config)
     tags = _first_tags()
-    merged = _merge(data, defaults, tags) if robot_wins else _merge(defaults, data, tags)
+    merged = _merge(data, defaults, tags, keep_base_variant=True) if robot_wins else _merge(defaults, data, tags)
     if name:
         merged["robot"] = str(path)
     return merged, config

@@ -1,0 +1,257 @@
+"""A scenario and its robot: defaults from the robot config, the foot geometry checked
+against the robot's sole, standing runs, ``--robot``, ``dcm-walk robot init``; the public
+robots' walks (slow)."""
+
+import json
+import math
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from dcm_drake.cli import main
+from dcm_drake.errors import InvalidInputError
+from dcm_drake.robot_config import DEFAULT_CONFIG_PATH, SHIPPED_ROBOTS, load_robot_config
+from dcm_drake.scenario import load_scenario, resolve_scenario_path, scenario_from_data, use_robot
+from dcm_drake.scenario_setup import STANDING_DURATION, walk_setup
+
+from test_robot_loader import require_example_robot_data
+
+ROOT = Path(__file__).resolve().parent.parent
+EXAMPLE_ROBOTS = "cmeel.prefix/share/example-robot-data/robots"
+
+
+def _robot_with_defaults(tmp_path, defaults: str, name="robot.yaml"):
+    text = DEFAULT_CONFIG_PATH.read_text().replace("model: humanoid.urdf",
+                                                   f"model: {DEFAULT_CONFIG_PATH.parent / 'humanoid.urdf'}")
+    path = tmp_path / name
+    path.write_text(text + "\n" + defaults)
+    return path
+
+
+# ----------------------------------------------------------------------------
+# 8. Foot geometry from the robot, checked against it; per-robot defaults
+# ----------------------------------------------------------------------------
+
+
+def test_foot_geometry_defaults_from_the_robot(tmp_path):
+    robot = _robot_with_defaults(tmp_path, "")
+    robot.write_text(robot.read_text().replace("length: 0.22", "length: 0.24").replace("width: 0.10", "width: 0.12")
+                     .replace("[0.11, ", "[0.12, ").replace("[-0.11, ", "[-0.12, "))
+    scenario = scenario_from_data({"robot": str(robot)})
+    assert (scenario.foot.length, scenario.foot.width) == (0.24, 0.12)
+    humanoid = scenario_from_data({})
+    assert (humanoid.foot.length, humanoid.foot.width) == (0.22, 0.10)  # unchanged for the humanoid
+
+
+def test_foot_geometry_checked_against_the_robot(tmp_path):
+    with pytest.raises(InvalidInputError, match="robot's sole length 0.22") as info:
+        scenario_from_data({"foot": {"length": 0.26}}, where="s.yaml")
+    assert info.value.field == "s.yaml: foot.length"
+    with pytest.raises(InvalidInputError, match="robot's sole width") as info:
+        scenario_from_data({"foot": {"width": 0.2}}, where="s.yaml")
+    assert info.value.field == "s.yaml: foot.width"
+    # An eCMP offset outside the robot's sole (the sole is 0.22 m: |offset| <= 0.11 m).
+    with pytest.raises(InvalidInputError, match="length/2|inside the robot's sole") as info:
+        scenario_from_data({"foot": {"toe_ecmp_offset": 0.12}}, where="s.yaml")
+    assert info.value.field.startswith("s.yaml: foot.")
+
+
+def test_robot_defaults_under_the_file_and_over_it_with_robot(tmp_path):
+    robot = _robot_with_defaults(tmp_path, "scenario_defaults:\n  timing: {t_step: 1.1}\n"
+                                 "  controller: {delta_z_vrp: 0.8, k_xi: 3.5}\n  plan: {step_length: 0.25}\n")
+    # In the file: the robot's defaults where the file is silent.
+    path = tmp_path / "s.yaml"
+    path.write_text(f"robot: {robot}\ntiming: {{t_step: 0.9}}\n")
+    s = load_scenario(path)
+    assert s.timing.t_step == 0.9 and s.controller.delta_z_vrp == 0.8 and s.controller.k_xi == 3.5
+    assert s.plan.step_length == 0.25
+    # --robot: over the file's keys, under --set.
+    flat = resolve_scenario_path("flat")
+    s = load_scenario(flat, robot=str(robot), overrides=[("controller.k_xi", 2.5)])
+    assert s.timing.t_step == 1.1 and s.plan.step_length == 0.25 and s.controller.k_xi == 2.5
+    # A variant section of another kind is left alone (stairs plan: !TerrainSteps).
+    s = load_scenario(resolve_scenario_path("stairs"), robot=str(robot))
+    assert type(s.plan).__name__ == "TerrainSteps" and s.timing.t_step == 1.1
+
+
+def test_robot_defaults_are_checked(tmp_path):
+    bad = _robot_with_defaults(tmp_path, "scenario_defaults:\n  timing: {t_stp: 1.1}\n")
+    with pytest.raises(InvalidInputError, match="t_stp") as info:
+        scenario_from_data({"robot": str(bad)})
+    assert str(bad) in info.value.field
+    bad = _robot_with_defaults(tmp_path, "scenario_defaults:\n  robot: other.yaml\n")
+    with pytest.raises(InvalidInputError, match="a robot sets only"):
+        scenario_from_data({"robot": str(bad)})
+
+
+def test_shipped_robot_configs_defaults():
+    require_example_robot_data()
+    talos = load_scenario(resolve_scenario_path("flat"), robot="talos")
+    assert talos.timing.t_step == 1.0 and talos.plan.step_width == 0.17 and talos.foot.length == 0.18
+    g1 = load_scenario(resolve_scenario_path("flat"), robot="g1")
+    assert g1.plan.step_length == 0.2 and g1.foot.length == 0.17 and g1.foot.width == 0.06
+    with pytest.raises(InvalidInputError, match="must be one of"):
+        use_robot({}, "atlas")  # neither a shipped name nor a .yaml
+
+
+# ----------------------------------------------------------------------------
+# 9. Standing: a plan of zero steps
+# ----------------------------------------------------------------------------
+
+
+def test_zero_steps_is_a_standing_plan():
+    s = scenario_from_data({"plan": {"n_steps": 0}})
+    setup = walk_setup(s)
+    assert setup.duration == STANDING_DURATION and setup.settings.start_time > setup.duration
+    s = scenario_from_data({"plan": {"n_steps": 0}, "simulation": {"duration": 2.0}})
+    assert walk_setup(s).duration == 2.0
+    with pytest.raises(InvalidInputError, match="integer"):
+        scenario_from_data({"plan": {"n_steps": -1}})
+
+
+@pytest.mark.slow
+def test_standing_summary_means_something():
+    s = scenario_from_data({"plan": {"n_steps": 0}, "simulation": {"duration": 2.0}})
+    result = walk_setup(s).run(progress=False)
+    summary = result.summary
+    assert summary["standing"] and not summary["fell"] and summary["steps_completed"] == 0
+    assert 0.0 < summary["dcm_error_rms"] < 0.01  # measured over the run, not an empty window
+    assert summary["com_drift_max"] < 0.01
+    assert summary["foot_force_share_left"] == pytest.approx(0.5, abs=0.1)
+    assert summary["foot_force_share_right"] == pytest.approx(0.5, abs=0.1)
+    assert summary["foot_force_total_over_weight"] == pytest.approx(1.0, abs=0.02)
+    assert summary["qp_failures"] == 0 and math.isfinite(summary["final_position_error"])
+
+
+# ----------------------------------------------------------------------------
+# CLI
+# ----------------------------------------------------------------------------
+
+
+def test_cli_loader_failures_exit_2(tmp_path, capsys):
+    robot = _robot_with_defaults(tmp_path, "")
+    broken = tmp_path / "broken.urdf"
+    broken.write_text("<robot name='x'><link name='a'></robot>")
+    robot.write_text(robot.read_text().replace(f"model: {DEFAULT_CONFIG_PATH.parent / 'humanoid.urdf'}",
+                                               f"model: {broken}"))
+    assert main(["walk", "flat", "--robot", str(robot), "--duration", "0.1", "--quiet"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and str(broken) in err[0] and "Traceback" not in err[0]
+    assert main(["walk", "flat", "--robot", "atlas"]) == 2
+    assert "must be one of" in capsys.readouterr().err
+
+
+def test_cli_robot_init_errors(tmp_path, capsys):
+    assert main(["robot", "init", str(tmp_path / "none.urdf"), "--out", str(tmp_path / "a.yaml")]) == 2
+    assert "URDF file not found" in capsys.readouterr().err
+    out = tmp_path / "a.yaml"
+    out.write_text("x")
+    assert main(["robot", "init", str(ROOT / "models" / "humanoid" / "humanoid.urdf"), "--out", str(out)]) == 2
+    assert "does not overwrite" in capsys.readouterr().err
+    assert main(["robot", "init", str(ROOT / "models" / "humanoid" / "humanoid.urdf")]) == 2  # --out required
+
+
+def test_robot_init_drafts_the_humanoid(tmp_path, capsys):
+    out = tmp_path / "draft.yaml"
+    assert main(["robot", "init", str(ROOT / "models" / "humanoid" / "humanoid.urdf"), "--out", str(out)]) == 0
+    draft = load_robot_config(out)
+    shipped = load_robot_config()
+    for side in ("left", "right"):
+        a, b = draft.foot(side), shipped.foot(side)
+        assert (a.body, a.sole_frame, a.leg_joints) == (b.body, b.sole_frame, b.leg_joints)
+        np.testing.assert_allclose(sorted(map(tuple, a.contact_points)), sorted(map(tuple, b.contact_points)), atol=1e-9)
+        assert (a.length, a.width) == pytest.approx((b.length, b.width))
+    assert (draft.floating_base, draft.torso_body) == (shipped.floating_base, shipped.torso_body)
+    assert draft.knee_joints == shipped.knee_joints
+    assert sorted(draft.actuated_joints) == sorted(shipped.posture_joints)
+    assert draft.foot_contact.source == "model"
+    assert "CHECK BY HAND" in out.read_text()
+
+
+def test_robot_init_drafts_talos_and_g1(tmp_path):
+    require_example_robot_data()
+    from importlib import metadata
+
+    robots = Path(metadata.distribution("example-robot-data").locate_file(EXAMPLE_ROBOTS))
+    talos = tmp_path / "talos.yaml"
+    assert main(["robot", "init", str(robots / "talos_data/robots/talos_reduced.urdf"), "--srdf",
+                 str(robots / "talos_data/srdf/talos.srdf"), "--out", str(talos)]) == 0
+    draft = load_robot_config(talos)
+    assert draft.model.endswith("talos_reduced.urdf") and "example-robot-data" in draft.packages
+    assert draft.packages["example-robot-data"].distribution == "example-robot-data"
+    assert draft.left_foot.body == "leg_left_6_link" and draft.left_foot.sole_frame == "left_sole_link"
+    assert draft.foot_contact.source == "config"  # Talos's foot collision is an STL mesh
+    assert draft.torso_body == "torso_2_link" and draft.knee_joints.left == "leg_left_4_joint"
+    assert len(draft.actuated_joints) == 32
+    assert draft.nominal_posture["leg_left_4_joint"] == pytest.approx(0.859395)  # the SRDF's half_sitting
+    g1 = tmp_path / "g1.yaml"
+    assert main(["robot", "init", str(robots / "g1_description/urdf/g1_29dof_rev_1_0.urdf"), "--out", str(g1)]) == 0
+    draft = load_robot_config(g1)
+    shipped = load_robot_config(SHIPPED_ROBOTS["g1"])
+    assert draft.left_foot.sole_offset == pytest.approx(shipped.left_foot.sole_offset)
+    np.testing.assert_allclose(sorted(map(tuple, draft.left_foot.contact_points)),
+                               sorted(map(tuple, shipped.left_foot.contact_points)), atol=1e-9)
+    assert draft.foot_contact.source == "model" and draft.torso_body == "torso_link"
+    assert len(draft.actuated_joints) == 29 and not any(draft.nominal_posture.values())  # no SRDF: zeros
+
+
+# ----------------------------------------------------------------------------
+# Acceptance walks (slow): the public robots from the installed package
+# ----------------------------------------------------------------------------
+
+
+def _walk_cli(tmp_path, *args):
+    out = tmp_path / "out"
+    status = main(["walk", *args, "--out", str(out), "--quiet"])
+    summary = json.loads((out / "walk_summary.json").read_text())
+    return status, summary
+
+
+def _accept(summary, mass, n_steps):
+    assert not summary["fell"] and summary["steps_completed"] == n_steps
+    assert summary["dcm_error_rms"] < 0.01
+    assert summary["foothold_error_max"] < 0.01
+    assert summary["qp_failures"] == 0
+    assert summary["max_foot_force_jump_N"] < 3 * mass * 9.81
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("robot, mass", [("talos", 90.27), ("g1", 33.34)])
+def test_public_robots_walk_flat(tmp_path, robot, mass):
+    require_example_robot_data()
+    status, summary = _walk_cli(tmp_path, "flat", "--robot", robot)
+    assert status == 0
+    _accept(summary, mass, 10)
+
+
+@pytest.mark.slow
+def test_talos_walks_the_fig17_stairs(tmp_path):
+    require_example_robot_data()
+    status, summary = _walk_cli(tmp_path, "stairs", "--robot", "talos")
+    assert status == 0
+    _accept(summary, 90.27, 11)
+
+
+@pytest.mark.slow
+def test_g1_draft_walks_after_the_readme_edits(tmp_path):
+    """robot init on G1, then the README's hand edit (a bent-knee nominal posture: no SRDF)."""
+    require_example_robot_data()
+    from importlib import metadata
+
+    robots = Path(metadata.distribution("example-robot-data").locate_file(EXAMPLE_ROBOTS))
+    draft = tmp_path / "g1.yaml"
+    assert main(["robot", "init", str(robots / "g1_description/urdf/g1_29dof_rev_1_0.urdf"), "--out",
+                 str(draft)]) == 0
+    text = draft.read_text()
+    for side in ("left", "right"):
+        for joint, angle in ((f"{side}_hip_pitch_joint", -0.35), (f"{side}_knee_joint", 0.7),
+                             (f"{side}_ankle_pitch_joint", -0.35)):
+            assert f"  {joint}: 0.0\n" in text
+            text = text.replace(f"  {joint}: 0.0\n", f"  {joint}: {angle}\n")
+    draft.write_text(text)
+    status, summary = _walk_cli(tmp_path, "flat", "--robot", str(draft), "--set", "plan.n_steps=6",
+                                "--set", "plan.step_length=0.2")
+    assert status == 0
+    _accept(summary, 33.34, 6)
