@@ -255,3 +255,19 @@ def test_g1_draft_walks_after_the_readme_edits(tmp_path):
                                 "--set", "plan.step_length=0.2")
     assert status == 0
     _accept(summary, 33.34, 6)
+
+
+@pytest.mark.slow
+def test_talos_draft_walks_as_written(tmp_path):
+    """robot init on Talos with its SRDF: no hand edit needed (README, "Your own robot")."""
+    require_example_robot_data()
+    from importlib import metadata
+
+    robots = Path(metadata.distribution("example-robot-data").locate_file(EXAMPLE_ROBOTS))
+    draft = tmp_path / "talos.yaml"
+    assert main(["robot", "init", str(robots / "talos_data/robots/talos_reduced.urdf"), "--srdf",
+                 str(robots / "talos_data/srdf/talos.srdf"), "--out", str(draft)]) == 0
+    status, summary = _walk_cli(tmp_path, "flat", "--robot", str(draft), "--set", "plan.n_steps=6",
+                                "--set", "plan.step_length=0.2")
+    assert status == 0
+    _accept(summary, 90.27, 6)
