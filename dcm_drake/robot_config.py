@@ -274,8 +274,6 @@ def package_map_entries(config: RobotConfig) -> dict[str, str]:
 def resolve_model_path(config: RobotConfig, folder: Path, key: str) -> Path:
     """``config.model`` as an absolute file: a path relative to ``folder``, or a
     ``package://NAME/...`` URI resolved with ``config.packages`` and ROS_PACKAGE_PATH."""
-    from pydrake.multibody.parsing import PackageMap
-
     text = config.model
     if text.startswith("package://"):
         package_map = make_package_map(config, key)

@@ -26,7 +26,6 @@ What must be checked by hand is written at the top of the draft (and in the READ
 
 from __future__ import annotations
 
-import math
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
@@ -34,8 +33,8 @@ from pathlib import Path
 import numpy as np
 
 from dcm_drake.errors import InvalidInputError
-
-MOVABLE = ("revolute", "continuous", "prismatic")
+from dcm_drake.robot_loader import (LoadReport, _mesh_file, _origin, capture_drake_warnings, foot_contact_points,
+                                    foot_link_groups, prepare_urdf, read_stl, welded_link_poses)
 
 
 @dataclass
@@ -110,13 +109,8 @@ def _srdf_posture(srdf: Path | None) -> tuple[dict[str, float], str]:
 
 def draft_config(urdf: str | Path, srdf: str | Path | None = None, out: str | Path | None = None) -> str:
     """The draft config's YAML text for ``urdf`` (paths relative to ``out``'s folder)."""
-    from pydrake.math import RigidTransform
     from pydrake.multibody.parsing import Parser, PackageMap
     from pydrake.multibody.plant import MultibodyPlant
-
-    from dcm_drake.robot_loader import (COLLISION_MESH_FORMATS, LoadReport, capture_drake_warnings,
-                                        foot_contact_points, foot_link_groups, prepare_urdf, read_stl,
-                                        welded_link_poses, _extension, _mesh_file)
 
     urdf = Path(urdf)
     if not urdf.is_file():
@@ -201,9 +195,7 @@ def draft_config(urdf: str | Path, srdf: str | Path | None = None, out: str | Pa
         lowest = min(candidates, key=lambda b: X_W[b.index()].translation()[2])
         foot_body = moving_body(lowest)
         leg = [j for j in path_to_root(foot_body) if j.num_velocities() == 1]
-        feet[side] = _draft_foot(side, urdf, root, plant, context, foot_body, lowest, leg, X_W, parser,
-                                 foot_contact_points, foot_link_groups, welded_link_poses, read_stl,
-                                 _extension, _mesh_file, COLLISION_MESH_FORMATS)
+        feet[side] = _draft_foot(side, urdf, root, foot_body, lowest, leg, X_W, parser)
 
     # Torso: the first body above the pelvis where >= 2 chains branch off.
     children = {}
@@ -235,9 +227,8 @@ def draft_config(urdf: str | Path, srdf: str | Path | None = None, out: str | Pa
             unset.append(name)
             value = 0.0
         nominal[name] = float(min(max(value, low), high))
-    lines = _yaml(urdf, out_dir, packages, root_body.name(), torso.name(), feet, order, nominal, srdf, state,
-                  unset, package_map)
-    return lines
+    return _yaml(urdf, out_dir, packages, root_body.name(), torso.name(), feet, order, nominal, state, unset,
+                 package_map)
 
 
 def _has_movable_below(joint, children) -> bool:
@@ -246,8 +237,8 @@ def _has_movable_below(joint, children) -> bool:
     return any(_has_movable_below(j, children) for j in children.get(joint.child_body().index(), []))
 
 
-def _draft_foot(side, urdf, root, plant, context, foot_body, lowest, leg, X_W, parser, foot_contact_points,
-                foot_link_groups, welded_link_poses, read_stl, _extension, _mesh_file, formats) -> DraftFoot:
+def _draft_foot(side, urdf, root, foot_body, lowest, leg, X_W, parser) -> DraftFoot:
+    """The draft of one foot (see the module doc)."""
     from pydrake.math import RigidTransform
 
     X_WF = X_W[foot_body.index()]
@@ -259,8 +250,9 @@ def _draft_foot(side, urdf, root, plant, context, foot_body, lowest, leg, X_W, p
     # Footprint: contact primitives, else the collision mesh's lowest vertices.
     group = foot_link_groups(root, {side: foot_body.name()})[side]
     poses = welded_link_poses(root, group, foot_body.name(), str(urdf))
-    R_FW = X_WF.rotation().inverse()  # foot frame axes expressed ... world-aligned sole
-    X_F_level = RigidTransform(R_FW, [0.0, 0.0, 0.0])  # a frame at the foot origin, axes as the world's
+    # A frame at the foot body's origin with the world's axes (in the zero configuration):
+    # the sole's z is up and x forward.
+    X_F_level = RigidTransform(X_WF.rotation().inverse(), [0.0, 0.0, 0.0])
     source = "model"
     try:
         points = np.array(foot_contact_points(urdf, foot_body.name(), foot_body.name(), X_F_level))
@@ -284,8 +276,6 @@ def _draft_foot(side, urdf, root, plant, context, foot_body, lowest, leg, X_W, p
                                   parser.package_map(), str(urdf))
                 if file.suffix.lower() != ".stl":
                     continue
-                from dcm_drake.robot_loader import _origin
-
                 X_FG = X_F_level.inverse().multiply(poses[link.get("name")]).multiply(
                     _origin(collision, str(urdf)))
                 scale = [float(v) for v in (mesh.get("scale") or "1 1 1").split()]
@@ -340,8 +330,8 @@ def _fmt(value: float) -> str:
     return "0.0" if text in ("0", "-0") else text
 
 
-def _yaml(urdf: Path, out_dir: Path, packages, base: str, torso: str, feet, order, nominal, srdf, state,
-          unset, package_map) -> str:
+def _yaml(urdf: Path, out_dir: Path, packages, base: str, torso: str, feet, order, nominal, state, unset,
+          package_map) -> str:
     import os
 
     model_line = None
@@ -445,8 +435,6 @@ def write_draft(urdf, srdf, out) -> Path:
 # ---------------------------------------------------------------------------------------------
 def add_robot_command(sub, parser_class=None, formatter_class=None) -> None:
     """Add ``robot`` (with ``robot init``) to the ``dcm-walk`` subparsers ``sub``."""
-    import argparse
-
     kwargs = {} if formatter_class is None else {"formatter_class": formatter_class}
     p = sub.add_parser("robot", help="robot configs: draft one from a URDF (robot init)",
                        description="Robot configs (the `robot:` of a scenario, --robot of `dcm-walk walk`).",
@@ -469,7 +457,6 @@ def add_robot_command(sub, parser_class=None, formatter_class=None) -> None:
                       help="the draft config to write (must not exist)")
     init.add_argument("--debug", action="store_true", help="print the traceback of an error (bad input too)")
     init.set_defaults(func=run_robot_init)
-    del argparse
 
 
 def run_robot_init(args) -> int:

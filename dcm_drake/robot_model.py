@@ -189,11 +189,9 @@ def _sole_in_body(plant: MultibodyPlant, config: RobotConfig, side: str, instanc
 def _sole_in_foot_body(plant: MultibodyPlant, config: RobotConfig, side: str, instance, path: Path):
     """``X_B_sole``: the sole frame's pose in the foot body's frame (before Finalize: a sole
     frame on a link welded to the foot body is placed through the URDF's fixed joints)."""
-    from pydrake.multibody.parsing import Parser  # noqa: F401  (Drake side)
-
-    from dcm_drake.robot_loader import welded_link_poses, foot_link_groups
-
     import xml.etree.ElementTree as ET
+
+    from dcm_drake.robot_loader import foot_link_groups, welded_link_poses
 
     foot = config.foot(side)
     body, X_FS = _sole_in_body(plant, config, side, instance)

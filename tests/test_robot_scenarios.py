@@ -4,7 +4,6 @@ robots' walks (slow)."""
 
 import json
 import math
-import os
 from pathlib import Path
 
 import numpy as np
