@@ -173,8 +173,8 @@ def summarize(walk: HumanoidWalk, logs, *, wall_time: float, fall_time: float | 
     nq = walk.control_model.nq
     walking = t >= walk.settings.start_time
     standing = bool(len(t)) and not np.any(walking)  # the walk never started: the robot stood
-    if standing:  # the whole run counts (a standing run: plan of zero steps)
-        walking = np.ones(len(t), dtype=bool)
+    if standing:  # a standing run (plan of zero steps): from STANDING_SETTLE s on, as a walk from its start
+        walking = t >= min(STANDING_SETTLE, 0.5 * t[-1])
     err = np.linalg.norm(dcm - dcm_d, axis=1)[walking] if np.any(walking) else np.zeros(1)
     # Footholds: the sole at touchdown vs the plan.
     errors, steps_done = [], 0
@@ -229,10 +229,15 @@ def summarize(walk: HumanoidWalk, logs, *, wall_time: float, fall_time: float | 
     }
 
 
+#: [s] A standing run's figures (DCM error, foot-force jumps) count from this time on: the
+#: first contacts settle before it (a walk's count from its start_time, 0.5 s by default).
+STANDING_SETTLE = 0.5
+
+
 def standing_summary(walk: HumanoidWalk, logs, fall_time: float | None) -> dict:
     """What a standing run (the walk never starts) measures: the CoM's drift from where it
     started (largest and at the end, horizontal, and its height change), the DCM error
-    (in the summary's ``dcm_error_*``: over the whole run) and the vertical foot forces
+    (in the summary's ``dcm_error_*``: from :data:`STANDING_SETTLE` on) and the vertical foot forces
     (each foot's mean share of the weight, the smallest force on a foot, over the last
     second)."""
     t, com = logs["com"]
