@@ -490,7 +490,7 @@ def print_walk_summary(summary: dict, title: str) -> None:
         text = f"{value:.4g}" if isinstance(value, float) else str(value)
         print(f"  {key:24s} {text}")
     if summary.get("standing"):
-        print("  standing (a plan of zero steps): the DCM error over the whole run;")
+        print("  standing (a plan of zero steps): figures from 0.5 s on;")
         for key in ("com_drift_max", "com_drift_final", "com_height_change_final", "foot_force_share_left",
                     "foot_force_share_right", "foot_force_min_N", "foot_force_total_over_weight"):
             print(f"  {key:24s} {summary[key]:.4g}")
