@@ -156,8 +156,8 @@ mu: 1.0
 
 # Scenario keys Talos needs where a scenario leaves them out (with --robot: over the
 # scenario's; README, "Your own robot"). step_width: the distance of the sole centres in
-# the half-sitting posture. t_step 1.0 s: slower steps for the 90 kg robot (0.8 s walks
-# too, see the README). delta_z_vrp and the gains: the controller's defaults suit it
+# the half-sitting posture. t_step 1.0 s: slower steps for the 90 kg robot (0.2 m steps
+# walk at 0.8 s too, README). delta_z_vrp and the gains: the controller's defaults suit it
 # (delta_z_vrp null = the CoM height of the standing pose, 0.88 m).
 scenario_defaults:
   plan: {step_width: 0.17}
