@@ -228,7 +228,9 @@ def test_public_robots_walk_flat(tmp_path, robot, mass):
 @pytest.mark.slow
 def test_talos_walks_the_fig17_stairs(tmp_path):
     require_example_robot_data()
-    status, summary = _walk_cli(tmp_path, "stairs", "--robot", "talos")
+    # The stairs file's delta_z_vrp (0.78 m) is the humanoid's; Talos steps down the last,
+    # 18 cm lower tread without a hard landing with its CoM at 0.72 m (README).
+    status, summary = _walk_cli(tmp_path, "stairs", "--robot", "talos", "--set", "controller.delta_z_vrp=0.72")
     assert status == 0
     _accept(summary, 90.27, 11)
 
