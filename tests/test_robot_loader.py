@@ -22,8 +22,8 @@ from pydrake.systems.framework import DiagramBuilder
 from dcm_drake.errors import InvalidInputError
 from dcm_drake.robot_config import DEFAULT_CONFIG_PATH, SHIPPED_ROBOTS, load_robot_config, resolve_robot
 from dcm_drake.robot_loader import read_stl, stl_to_obj, warning_kind
-from dcm_drake.robot_model import (RobotModel, add_ground, add_robot, last_load_report, sole_poses,
-                                   standing_configuration)
+from dcm_drake.robot_model import RobotModel, add_ground, add_robot, last_load_report, sole_poses
+from dcm_drake.robot_standing import standing_configuration
 
 ROOT = Path(__file__).resolve().parent.parent
 HUMANOID_URDF = ROOT / "models" / "humanoid" / "humanoid.urdf"

@@ -17,10 +17,10 @@ from pydrake.systems.framework import DiagramBuilder
 
 from dcm_drake.errors import InvalidInputError
 from dcm_drake.robot_config import DEFAULT_CONFIG_PATH, RobotConfig, load_robot_config
-from dcm_drake.robot_model import (RobotModel, add_ground, add_robot, check_robot_config,
-                                   com_height_standing, com_position, combined_friction,
-                                   non_foot_contacts, sole_poses, standing_configuration,
-                                   standing_configuration_ik, total_mass)
+from dcm_drake.robot_model import (RobotModel, add_ground, add_robot, check_robot_config, combined_friction,
+                                   non_foot_contacts, sole_poses)
+from dcm_drake.robot_standing import (com_height_standing, com_position, standing_configuration,
+                                      standing_configuration_ik, total_mass)
 
 ROOT = Path(__file__).resolve().parent.parent
 URDF = ROOT / "models" / "humanoid" / "humanoid.urdf"

@@ -30,7 +30,8 @@ from dcm_drake.core.terrain import Terrain
 from dcm_drake.errors import InvalidInputError, require_finite, require_positive
 from dcm_drake.robot_config import RobotConfig, load_robot_config
 from dcm_drake.builders.terrain import add_terrain
-from dcm_drake.robot_model import RobotModel, add_ground, add_robot, standing_configuration_ik
+from dcm_drake.robot_model import RobotModel, add_ground, add_robot
+from dcm_drake.robot_standing import standing_configuration_ik
 from dcm_drake.systems.centroidal_state_estimator import CentroidalStateEstimator
 from dcm_drake.systems.contact_force_sensor import ContactForceSensor
 from dcm_drake.systems.dcm_controller import DcmController
