@@ -27,7 +27,7 @@ from dcm_drake.experiments.progress import advance
 from dcm_drake.robot_config import RobotConfig
 
 SUMMARY_KEYS = ("fell", "steps_completed", "dcm_error_rms", "dcm_error_max", "foothold_error_max",
-                "final_position_error", "qp_failures", "qp_solve_ms_median", "qp_solve_ms_p99",
+                "foothold_yaw_error_max", "final_position_error", "qp_failures", "qp_solve_ms_median", "qp_solve_ms_p99",
                 "real_time_factor", "max_foot_force_jump_N")
 """The keys of ``walk_summary.json`` (an interface: keep them stable)."""
 
@@ -163,6 +163,14 @@ def sole_positions(walk: HumanoidWalk, q: np.ndarray) -> np.ndarray:
     return np.array([f.sole_frame.CalcPoseInWorld(ctx).translation() for f in walk.control_model.feet])
 
 
+def sole_yaws(walk: HumanoidWalk, q: np.ndarray) -> np.ndarray:
+    """Yaw [rad] of the left and right sole frames (their x axis projected on the ground)."""
+    plant, ctx = walk.control_plant, walk.control_plant.CreateDefaultContext()
+    plant.SetPositions(ctx, q)
+    R = [f.sole_frame.CalcPoseInWorld(ctx).rotation().matrix() for f in walk.control_model.feet]
+    return np.array([math.atan2(r[1, 0], r[0, 0]) for r in R])
+
+
 def summarize(walk: HumanoidWalk, logs, *, wall_time: float, fall_time: float | None) -> dict:
     plan = walk.plan
     t, dcm = logs["dcm"]
@@ -177,13 +185,14 @@ def summarize(walk: HumanoidWalk, logs, *, wall_time: float, fall_time: float | 
         walking = t >= min(STANDING_SETTLE, 0.5 * t[-1])
     err = np.linalg.norm(dcm - dcm_d, axis=1)[walking] if np.any(walking) else np.zeros(1)
     # Footholds: the sole at touchdown vs the plan.
-    errors, steps_done = [], 0
+    errors, yaw_errors, steps_done = [], [], 0
     for k, i in touchdowns(logs):
         if fall_time is not None and t[i] > fall_time:
             break
         target = plan.steps[k - 1]
         side = 0 if target.side.value == "left" else 1
         errors.append(float(np.linalg.norm(sole_positions(walk, x[i, :nq])[side] - target.position)))
+        yaw_errors.append(abs(math.remainder(float(sole_yaws(walk, x[i, :nq])[side]) - target.yaw, 2 * math.pi)))
         steps_done = k
     # Final pelvis vs where it should stand over the last two feet (its initial offset
     # from the feet midpoint, turned with the feet).
@@ -214,18 +223,30 @@ def summarize(walk: HumanoidWalk, logs, *, wall_time: float, fall_time: float | 
     solve = status[:, 1][status[:, 1] > 0] if len(status) else np.zeros(1)
     sim_time = float(t[-1]) if len(t) else 0.0
     extra = standing_summary(walk, logs, fall_time) if standing else {}
+    # Why a value is missing (NaN here, null in walk_summary.json).
+    null_reasons = {}
+    if not errors:
+        null_reasons["foothold_error_max"] = null_reasons["foothold_yaw_error_max"] = "no step was completed"
+    if math.isnan(final_error):
+        null_reasons["final_position_error"] = (
+            f"the robot fell at t = {fall_time:.3f} s: it has no final stance" if fall_time is not None
+            else "no state was logged")
+    if not wall_time > 0:
+        null_reasons["real_time_factor"] = "no wall time was measured"
     return extra | {
         "fell": fall_time is not None,
         "steps_completed": int(steps_done),
         "dcm_error_rms": float(np.sqrt(np.mean(err ** 2))),
         "dcm_error_max": float(err.max()),
         "foothold_error_max": float(max(errors)) if errors else math.nan,
+        "foothold_yaw_error_max": float(max(yaw_errors)) if yaw_errors else math.nan,
         "final_position_error": final_error,
         "qp_failures": int(status[-1, 0]) if len(status) else 0,
         "qp_solve_ms_median": float(np.median(solve)),
         "qp_solve_ms_p99": float(np.percentile(solve, 99)),
         "real_time_factor": sim_time / wall_time if wall_time > 0 else math.nan,
         "max_foot_force_jump_N": jump,
+        "null_reasons": null_reasons,
     }
 
 
@@ -261,10 +282,33 @@ def standing_summary(walk: HumanoidWalk, logs, fall_time: float | None) -> dict:
     }
 
 
+def strict_json_summary(summary: dict) -> dict:
+    """``summary`` (SUMMARY_KEYS first) as strict JSON values: a NaN or infinite number becomes
+    ``None`` (null), and ``null_reasons[key]`` says why (``JSON.parse`` rejects NaN)."""
+    reasons = dict(summary.get("null_reasons") or {})
+
+    def clean(key, value):
+        if isinstance(value, float) and not math.isfinite(value):
+            reasons.setdefault(key, "not a finite number" if not math.isnan(value) else "not computed")
+            return None
+        if isinstance(value, dict):
+            return {k: clean(f"{key}.{k}", v) for k, v in value.items()}
+        if isinstance(value, (list, tuple)):
+            return [clean(f"{key}[{i}]", v) for i, v in enumerate(value)]
+        if isinstance(value, np.generic):
+            return clean(key, value.item())
+        return value
+
+    ordered = {k: summary[k] for k in SUMMARY_KEYS if k in summary}
+    ordered |= {k: v for k, v in summary.items() if k not in SUMMARY_KEYS and k != "null_reasons"}
+    out = {k: clean(k, v) for k, v in ordered.items()}
+    out["null_reasons"] = reasons
+    return out
+
+
 def write_summary(summary: dict, path: Path) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps({k: summary[k] for k in SUMMARY_KEYS} | {
-        k: v for k, v in summary.items() if k not in SUMMARY_KEYS}, indent=2))
+    path.write_text(json.dumps(strict_json_summary(summary), indent=2, allow_nan=False))
 
 
 # ---- plots ---------------------------------------------------------------------------------
