@@ -30,6 +30,23 @@ variant)::
     #   initial_right: {position: [0, -0.095, 0], yaw: 0}
     #   steps:
     #     - {side: right, position: [0.3, -0.095, 0], yaw: 0, duration: null}  # null: timing.t_step
+    # plan: !WalkTo               # footsteps to a goal stance (core/footstep_planner.py; on a terrain: lifted)
+    #   goal: [1.0, 1.0, 1.5708]  # [x, y, yaw] of the final stance (required)
+    #   start: [0, 0, 0]          # [x, y, yaw] of the initial stance
+    #   path: auto                # auto (fewer steps) | arc (turn while walking) | turn_first (turn, walk, turn)
+    #   step_length: 0.25         # nominal body motion per step: forward [m]
+    #   backward_step_length: 0.15  # backward [m]
+    #   side_step: 0.08           # sideways [m]
+    #   turn_per_step: 0.3        # yaw [rad]
+    #   step_width: 0.19
+    #   allow_backward: true      # turn_first: walk backwards to a goal behind ...
+    #   max_backward_distance: 1.0  # ... at most this far [m]
+    #   turn_first_min_distance: 0.5  # turn_first: closer goals are reached on the arc [m]
+    #   foot_clearance: 0.02      # smallest gap between consecutive footprints [m]
+    #   first_foot: right         # when neither sideways motion nor a turn decides it
+    # plan: !Velocity {velocity: [0.3, 0, 0], duration: 8.0, start: [0, 0, 0], step_width: 0.19,
+    #                  first_foot: right, foot_clearance: 0.02}
+    #   a constant body-frame command [vx, vy, yaw_rate] (m/s, m/s, rad/s), then stop
     timing: {t_step: 0.8, t_ds: 0.2, alpha_ds_ini: 0.5, alpha_ht: 0.5, t_initial_transfer: 0.8}
     foot: {length: 0.22, width: 0.10, heel_ecmp_offset: -0.05, toe_ecmp_offset: 0.05}   # FootGeometry
                                   # length, width: default the robot's sole; all inside it

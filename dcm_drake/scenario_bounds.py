@@ -8,7 +8,8 @@ from pathlib import Path
 from dcm_drake.errors import InvalidInputError
 from dcm_drake.scenario_schema import (GENERATOR_CHOICES, MAX_STEPS, MU_MAX, SEED_MAX, SIDES, SOLVER_CHOICES,
                                        BlockField, FlatGround, Footholds, Gains, Limits, Scenario, Staircase,
-                                       StraightWalk, TerrainSteps, Weights)
+                                       StraightWalk, TerrainSteps, Velocity, WalkTo,
+                                       Weights)
 
 
 class _Checker:
@@ -96,6 +97,20 @@ def validate_scenario(s: Scenario, where: str = "scenario") -> None:
             c.choice(f"plan.steps[{i}].side", f.side, SIDES)
             if f.duration is not None:
                 c.positive(f"plan.steps[{i}].duration", f.duration, "s")
+    elif isinstance(p, WalkTo):
+        from dcm_drake.core.footstep_planner import PATH_CHOICES
+
+        c.vector("plan.goal", p.goal)
+        c.vector("plan.start", p.start)
+        c.choice("plan.path", p.path, PATH_CHOICES)
+        c.choice("plan.first_foot", p.first_foot, SIDES)
+    elif isinstance(p, Velocity):
+        c.vector("plan.velocity", p.velocity)
+        c.vector("plan.start", p.start)
+        c.positive("plan.duration", p.duration, "s")
+        c.positive("plan.step_width", p.step_width, "m")
+        c.nonnegative("plan.foot_clearance", p.foot_clearance, "m")
+        c.choice("plan.first_foot", p.first_foot, SIDES)
     # Timing (the humanoid needs double supports: both feet carry it between steps)
     tm = s.timing
     c.positive("timing.t_step", tm.t_step, "s")

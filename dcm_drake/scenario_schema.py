@@ -1,7 +1,7 @@
 """The schema of a scenario file (see :mod:`dcm_drake.scenario`): the dataclasses that
 ``yaml_load_typed`` fills, their variants chosen by YAML tag (terrain: ``!FlatGround``,
 ``!Staircase``, ``!BlockField``; plan: ``!StraightWalk``, ``!TerrainSteps``,
-``!Footholds``), the choices and caps the checks use, and :class:`WalkSetup`, what a
+``!Footholds``, ``!WalkTo``, ``!Velocity``), the choices and caps the checks use, and :class:`WalkSetup`, what a
 scenario converts to."""
 
 # No "from __future__ import annotations": yaml_load_typed needs real (non-string) type hints.
@@ -15,6 +15,7 @@ from typing import Union
 from dcm_drake.builders.humanoid_walk import WalkSettings
 from dcm_drake.core import terrain
 from dcm_drake.core.footstep_plan import FootGeometry, FootstepPlan, PlanLimits
+from dcm_drake.core.footstep_planner import StepOptions
 from dcm_drake.core.force_mapping import QpWeights, TaskGains
 from dcm_drake.core.generators import GENERATORS
 from dcm_drake.systems.qp_solvers import BACKENDS
@@ -134,6 +135,34 @@ class Footholds:
     _required = ("initial_left", "initial_right", "steps")
 
 
+WalkTo = _mirror(
+    StepOptions, "WalkTo",
+    ":func:`dcm_drake.core.footstep_planner.walk_to`: from the stance at ``start`` to the stance at "
+    "``goal`` (``[x, y, yaw]``: m, m, rad; world frame; on a terrain the footholds are lifted onto it); "
+    "``path``: ``auto`` (the one of ``arc`` and ``turn_first`` with fewer steps), ``arc`` (turn while "
+    "walking, sideways or backwards as needed) or ``turn_first`` (turn in place, walk straight, turn in "
+    "place); the other keys are the nominal step",
+    first=(("goal", list[float], field(default_factory=list)),
+           ("start", list[float], field(default_factory=lambda: [0.0, 0.0, 0.0]))))
+WalkTo._required = ("goal",)
+
+
+@dataclass
+class Velocity:
+    """:func:`dcm_drake.core.footstep_planner.velocity_walk`: the steps of the constant body-frame
+    command ``velocity = [vx, vy, yaw_rate]`` (m/s, m/s, rad/s) held for ``duration`` [s]
+    (``round(duration / timing.t_step)`` steps), then the feet close side by side."""
+
+    velocity: list[float] = field(default_factory=list)
+    duration: float = 8.0
+    start: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    step_width: float = 0.19
+    first_foot: str = "right"
+    foot_clearance: float = 0.02
+
+    _required = ("velocity",)
+
+
 Timing = _mirror(FootstepPlan, "Timing", "Step timing: ``t_step`` [s] (each step's duration) and the plan's timing",
                  names=("t_ds", "alpha_ds_ini", "alpha_ht", "t_initial_transfer"),
                  first=(("t_step", float, field(default=0.8)),))
@@ -187,7 +216,7 @@ class Scenario:
     description: str = ""
     robot: str = ""
     terrain: Union[FlatGround, Staircase, BlockField] = field(default_factory=FlatGround)
-    plan: Union[StraightWalk, TerrainSteps, Footholds] = field(default_factory=StraightWalk)
+    plan: Union[StraightWalk, TerrainSteps, Footholds, WalkTo, Velocity] = field(default_factory=StraightWalk)
     timing: Timing = field(default_factory=Timing)
     foot: Foot = field(default_factory=Foot)
     limits: Limits = field(default_factory=Limits)

@@ -11,7 +11,7 @@ from dcm_drake.core.force_mapping import QpWeights, TaskGains
 from dcm_drake.errors import InvalidInputError
 from dcm_drake.scenario_bounds import _Checker
 from dcm_drake.scenario_schema import (BlockField, Footholds, Scenario, Staircase, StraightWalk, TerrainSteps,
-                                       WalkSetup, source_fields)
+                                       Velocity, WalkSetup, WalkTo, source_fields)
 
 
 #: [s] How long a plan of zero steps stands when ``simulation.duration`` is null.
@@ -21,6 +21,7 @@ _PLAN_FIELDS = (  # FootstepPlan field -> scenario key, for the messages of the 
     (r"^FootstepPlan\.foot\.", "foot."),
     (r"^FootstepPlan\.limits\.", "limits."),
     (r"^FootstepPlan\.(t_ds|alpha_ds_ini|alpha_ht|t_initial_transfer)$", r"timing.\1"),
+    (r"^(WalkTo|StepOptions|Velocity)\.(\w+)$", r"plan.\2"),  # the planners' own fields
 )
 
 
@@ -68,6 +69,8 @@ def _make_plan(s: Scenario, terrain, where: str):
         # only a Staircase takes a step width (the bounds refuse one on a BlockField); null: its default
         width = {} if p.step_width is None else {"step_width": p.step_width}
         return terrain.plan(first_foot=p.first_foot, t_step=tm.t_step, close_feet=p.close_feet, **width, **timing)
+    if isinstance(p, (WalkTo, Velocity)):
+        return _planned(p, terrain, tm.t_step, timing)
     # Footholds: each on the terrain's surface.
     surface = terrain if terrain is not None else core.FlatGround()
     feet = [("initial_left", p.initial_left, "left"), ("initial_right", p.initial_right, "right")]
@@ -83,6 +86,18 @@ def _make_plan(s: Scenario, terrain, where: str):
         made.append(Foothold(f.position, f.yaw, side))
     durations = tuple(tm.t_step if f.duration is None else f.duration for f in p.steps)
     return FootstepPlan(made[0], made[1], tuple(made[2:]), durations, **timing)
+
+
+def _planned(p, terrain, t_step: float, timing: dict):
+    """The plan of a ``!WalkTo`` or ``!Velocity`` (:mod:`dcm_drake.core.footstep_planner`)."""
+    from dcm_drake.core.footstep_planner import velocity_walk, walk_to
+
+    height = None if terrain is None else terrain.height
+    if isinstance(p, WalkTo):
+        options = p._source(**source_fields(p))
+        return walk_to(p.goal, start=p.start, options=options, t_step=t_step, height=height, **timing)
+    return velocity_walk(p.velocity, p.duration, start=p.start, step_width=p.step_width, first_foot=p.first_foot,
+                         foot_clearance=p.foot_clearance, t_step=t_step, height=height, **timing)
 
 
 def walk_setup(scenario: Scenario, *, where: str = "scenario", robot=None) -> WalkSetup:

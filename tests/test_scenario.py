@@ -15,7 +15,7 @@ from dcm_drake.errors import InvalidInputError
 from dcm_drake.pip_scenario import load_pip_scenario
 from dcm_drake.scenario import (SCENARIO_DIR, dump_scenario, load_scenario, resolve_scenario_path, scenario_from_data,
                                 shipped_scenarios)
-from dcm_drake.scenario_schema import Footholds, Scenario, StraightWalk, TerrainSteps
+from dcm_drake.scenario_schema import Footholds, Scenario, StraightWalk, TerrainSteps, Velocity, WalkTo
 from dcm_drake.scenario_setup import walk_setup
 from dcm_drake.scenario_yaml import apply_override, parse_override, read_yaml
 
@@ -353,7 +353,7 @@ def test_malformed_scenario_dicts_raise_only_invalid_input_error(case):
         return
     assert not must_fail, f"accepted {data}"
     assert isinstance(scenario, Scenario)
-    assert isinstance(scenario.plan, (StraightWalk, TerrainSteps, Footholds))
+    assert isinstance(scenario.plan, (StraightWalk, TerrainSteps, Footholds, WalkTo, Velocity))
 
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow,
