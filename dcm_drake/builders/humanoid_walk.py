@@ -184,10 +184,14 @@ def check_plan_for_humanoid(plan: FootstepPlan, terrain: Terrain | None) -> None
 
 def build_humanoid_walk(plan: FootstepPlan, robot: RobotConfig | None = None,
                         settings: WalkSettings = WalkSettings(), *, meshcat: Meshcat | None = None,
-                        terrain: Terrain | None = None, pushes=()) -> HumanoidWalk:
+                        terrain: Terrain | None = None, pushes=(), footstep_source=None) -> HumanoidWalk:
     """The walking diagram for ``plan`` on flat ground, or on ``terrain`` (its boxes as
     collision and visual geometry; the swing feet clear them). ``pushes``
-    (:class:`~dcm_drake.systems.pushes.Push`) act on the torso."""
+    (:class:`~dcm_drake.systems.pushes.Push`) act on the torso. ``footstep_source``: a
+    system with output ``footstep_plan`` to use instead of a :class:`FootstepSource` of
+    ``plan`` (which then gives the initial stance); its inputs ``phase`` and
+    ``step_index``, if it has them, are connected to the state machine's outputs (e.g.
+    :func:`dcm_drake.systems.steering.steering_diagram`)."""
     robot = load_robot_config() if robot is None else robot
     s = settings
     check_plan_for_humanoid(plan, terrain)
@@ -217,8 +221,11 @@ def build_humanoid_walk(plan: FootstepPlan, robot: RobotConfig | None = None,
     dz = float(com0[2] - mid[2]) if s.delta_z_vrp is None else s.delta_z_vrp
     b = dcm_time_constant(dz, s.g)
 
-    source = builder.AddNamedSystem("footstep_source", FootstepSource(plan, s.control_period,
-                                                                      accept_adjustments=False))
+    if footstep_source is None:
+        source = builder.AddNamedSystem("footstep_source", FootstepSource(plan, s.control_period,
+                                                                          accept_adjustments=False))
+    else:
+        source = builder.AddSystem(footstep_source)
     # Every controller system ticks with the plant: one simulator step per control tick
     # (the state machine's outputs show the tick's transition; see WalkingStateMachine).
     sm = builder.AddNamedSystem("walking_state_machine", WalkingStateMachine(
@@ -239,6 +246,9 @@ def build_humanoid_walk(plan: FootstepPlan, robot: RobotConfig | None = None,
 
     state = plant.get_state_output_port(instance)
     connect_walking_pipeline(builder, source, sm, gen)
+    for name in ("phase", "step_index"):
+        if footstep_source is not None and source.HasInputPort(name):
+            builder.Connect(sm.GetOutputPort(name), source.GetInputPort(name))
     builder.Connect(state, estimator.GetInputPort("plant_state"))
     perturbations = {}  # the model errors of Sec. VI that the settings ask for, by system name
     com_position, com_velocity = estimator.GetOutputPort("com_position"), estimator.GetOutputPort("com_velocity")
