@@ -124,6 +124,11 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--meshcat", action="store_true",
                    help="show the walk live in Meshcat (prints its URL); afterwards the recording can be "
                    "replayed there; serves until Ctrl-C")
+    g.add_argument("--steer", action="store_true",
+                   help="steer the robot live: Meshcat sliders for the forward, sideways and yaw-rate commands "
+                   "and a 'Stop walking' button; the plan is extended online from the command (the scenario's "
+                   "timing, controller and robot; not its plan); stands still at zero command; runs until the "
+                   "button, Ctrl-C or --duration")
     _add_common(p, plots="write <name>_tracking.png (desired vs actual DCM and eCMP), <name>_foot_forces.png "
                 "and, on a terrain, <name>_3d.png",
                 log="write the logged signals: .npz (every log, arrays by name, plus 'time') or .csv "
@@ -419,6 +424,8 @@ def cmd_walk(args) -> int:
     if args.seed is not None and not seeded:
         out.note(f"note: --seed {args.seed}: scenario {scenario.name!r} has no random element")
     setup = walk_setup(scenario, where=where)
+    if getattr(args, "steer", False):
+        return _walk_steered(args, setup, out)
 
     meshcat = None
     if args.meshcat or args.record:
@@ -471,6 +478,43 @@ def cmd_walk(args) -> int:
         except KeyboardInterrupt:
             out.result("stopped")
     return status
+
+
+def _walk_steered(args, setup, out: _Output) -> int:
+    """``dcm-walk walk --steer``: a walk steered from Meshcat's sliders (experiments/walk_anywhere.py)."""
+    from pydrake.geometry import Meshcat
+
+    from dcm_drake.core.steering import SteeringOptions
+    from dcm_drake.experiments.walk_anywhere import run_steering
+
+    plan, s = setup.plan, setup.settings
+    options = SteeringOptions(t_step=float(plan.step_durations[0]), t_ds=plan.t_ds, alpha_ds_ini=plan.alpha_ds_ini,
+                              alpha_ht=plan.alpha_ht, t_initial_transfer=plan.t_initial_transfer, foot=plan.foot,
+                              limits=plan.limits)
+    meshcat = Meshcat()
+    out.result(f"Meshcat: {meshcat.web_url()} - steer with the sliders (vx, vy, yaw rate); the 'Stop walking' "
+               "button or Ctrl-C ends the run" + (f" (at most {args.duration:g} s)" if args.duration else ""))
+    result = run_steering(duration=args.duration, meshcat=meshcat, settings=s, robot=setup.robot, options=options,
+                          record=args.record, realtime_rate=1.0, progress=not args.quiet and sys.stdout.isatty())
+    if args.record:
+        out.wrote(args.record)
+    summary = dict(result.summary)
+    summary.update(scenario=f"{setup.name} (steered)", generator=s.generator,
+                   simulated_time=float(result.logs["dcm"][0][-1]) if len(result.logs["dcm"][0]) else 0.0)
+    if args.out:
+        from dcm_drake.experiments.walk import write_summary
+
+        args.out.mkdir(parents=True, exist_ok=True)
+        write_summary(summary, args.out / "walk_summary.json")
+        out.wrote(args.out / "walk_summary.json")
+    if args.plots:
+        _walk_plots(result, setup, args.plots, out)
+    if args.log:
+        write_walk_log(result, args.log)
+        out.wrote(args.log)
+    print_walk_summary(summary, f"{setup.name} steered, {s.generator}; stopped by {summary['stopped_by']}")
+    out.print_written()
+    return EXIT_FELL if summary["fell"] else EXIT_OK
 
 
 def _display_path(path: Path) -> str:

@@ -109,6 +109,7 @@ def test_property_random_command_sequences_keep_a_valid_plan_and_never_move_take
         before = s.plan.steps[:step + 2] if s.plan is not None else ()  # up to the latched window's end
         s = core.update(s, phase, step, command, o)
         if s.plan is not None:
+            assert len(s.step_commands) == len(s.bodies) == s.n_steps
             assert same(s.plan.steps[:len(before)], before)
             FootstepPlan(s.plan.initial_left, s.plan.initial_right, s.plan.steps, s.plan.step_durations,
                          **o.timing())
@@ -201,3 +202,48 @@ def test_replan_lag_0_answers_a_step_sooner_with_a_small_reference_jump():
     _, dcm = steered["dcm"]
     jumps = np.linalg.norm(dcm[2:] - 2 * dcm[1:-1] + dcm[:-2], axis=1)
     assert 1e-4 < jumps.max() < 3e-3  # ~exp(-2 t_step / b) of a 0.24 m foothold change
+
+
+# ---- the steered humanoid (slow) --------------------------------------------------------------------
+STEER_SCRIPT = [(0.0, (0.3, 0.0, 0.0)), (4.0, (0.15, 0.0, 0.3)), (7.6, (0.0, 0.1, 0.0)), (10.8, (0.0, 0.0, 0.0))]
+
+
+@pytest.mark.slow
+def test_steered_humanoid_follows_three_command_changes_and_stops():
+    """15 s steered by Meshcat.SetSliderValue: 0.3 m/s forward, an arc (0.15 m/s, 0.3 rad/s),
+    sidesteps (0.1 m/s), zero. For each command the pelvis's mean velocity (heading frame)
+    from one step after the first footstep planned from it to the last such footstep
+    (whole gait cycles) is within 15 % of it; after the zero command it stops and stands."""
+    from dcm_drake.experiments.walk_anywhere import mean_body_velocity, pelvis_track, touchdown_times, run_steering
+
+    result = run_steering(duration=15.0, script=STEER_SCRIPT)
+    s = result.summary
+    assert not s["fell"] and s["qp_failures"] == 0 and s["stopped_by"] == "duration"
+    assert len(s["commands"]) == 4
+    steering = result.extra["steering"]
+    state = steering.get_steering_state(steering.GetMyContextFromRoot(result.extra["simulator"].get_context()))
+    track = pelvis_track(result.walk, result.logs)
+    td = touchdown_times(result.logs)
+    assert len(td) == state.n_steps  # every planned step was taken
+    followed = 0
+    for _, command in STEER_SCRIPT[:3]:
+        ks = [k for k, c in enumerate(state.step_commands, 1) if np.allclose(c, command)]
+        assert ks, f"no step planned from {command}"
+        first, last = ks[0] + 1, ks[-1]
+        last -= (last - first) % 2  # whole gait cycles
+        assert last - first >= 2
+        mean = mean_body_velocity(track, td[first - 1], td[last - 1])
+        v, got = np.array(command[:2]), mean[:2]
+        if np.linalg.norm(v) > 0:
+            assert np.linalg.norm(got - v) <= 0.15 * np.linalg.norm(v), (command, mean)
+        if command[2]:
+            assert abs(mean[2] - command[2]) <= 0.15 * abs(command[2]), (command, mean)
+        else:
+            assert abs(mean[2]) < 0.015, (command, mean)
+        followed += 1
+    assert followed == 3
+    # Stopped: the last step is a closing one, the robot in Stance and the pelvis still.
+    t, phase = result.logs["phase"]
+    assert phase[-1, 0] == Phase.STANCE and t[-1] - td[-1] > 1.0
+    still = mean_body_velocity(track, t[-1] - 0.5, t[-1])
+    assert np.all(np.abs(still) < 0.01)

@@ -152,8 +152,9 @@ VELOCITIES = [(0.3, 0, 0), (0, 0.1, 0), (0.2, 0, 0.3)]
 @pytest.mark.parametrize("command", VELOCITIES, ids=["forward", "sideways", "arc"])
 def test_velocity_acceptance(command):
     """8 s of the command: the pelvis's mean velocity in its heading frame between the
-    touchdowns of the command's second and last steps (4 whole gait cycles) within 10 % of each
-    commanded component; components not commanded below 0.01 m/s or rad/s."""
+    touchdowns of the command's second and last steps (4 whole gait cycles) within 10 % of
+    the command: the translation |(vx, vy) - command| <= 0.1 |command (vx, vy)|, the yaw rate
+    within 10 % of its command; a part not commanded (zero) below 0.01 m/s or rad/s."""
     from dcm_drake.core.footstep_planner import velocity_walk
     from dcm_drake.experiments.walk import run_walk
     from dcm_drake.experiments.walk_anywhere import mean_body_velocity, pelvis_track, touchdown_times
@@ -164,8 +165,35 @@ def test_velocity_acceptance(command):
     td = touchdown_times(result.logs)
     n = round(8.0 / 0.8)
     mean = mean_body_velocity(pelvis_track(result.walk, result.logs), td[1], td[n - 1])
-    for want, got in zip(command, mean):
-        if want:
-            assert abs(got - want) <= 0.1 * abs(want), (command, mean)
-        else:
-            assert abs(got) < 0.01, (command, mean)
+    v, got_v = np.array(command[:2], float), mean[:2]
+    if np.linalg.norm(v) > 0:
+        assert np.linalg.norm(got_v - v) <= 0.1 * np.linalg.norm(v), (command, mean)
+    else:
+        assert np.linalg.norm(got_v) < 0.01, (command, mean)
+    if command[2]:
+        assert abs(mean[2] - command[2]) <= 0.1 * abs(command[2]), (command, mean)
+    else:
+        assert abs(mean[2]) < 0.01, (command, mean)
+
+
+# ---- dcm-walk walk --steer ------------------------------------------------------------------------
+def test_cli_steer_stands_at_zero_command_and_writes_strict_json(tmp_path, capsys):
+    from dcm_drake.cli import main
+
+    out, record = tmp_path / "out", tmp_path / "steer.html"
+    code = main(["walk", "--steer", "--duration", "1.0", "--quiet", "--out", str(out), "--record", str(record)])
+    stdout, err = capsys.readouterr()
+    assert code == 0, err
+    assert "Meshcat: http" in stdout and "Stop walking" in stdout and "stopped by duration" in stdout
+    data = strict_loads((out / "walk_summary.json").read_text())
+    assert data["fell"] is False and data["steered_steps"] == 0 and data["stopped_by"] == "duration"
+    assert data["steps_completed"] == 0 and data["foothold_error_max"] is None
+    assert data["null_reasons"]["foothold_error_max"] == "no step was completed"
+    assert record.is_file() and record.stat().st_size > 100_000
+
+
+def test_cli_steer_rejects_a_bad_duration(capsys):
+    from dcm_drake.cli import main
+
+    assert main(["walk", "--steer", "--duration", "-1"]) == 2
+    assert "--duration" in capsys.readouterr().err

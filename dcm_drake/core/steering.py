@@ -84,7 +84,7 @@ class SteeringOptions:
 @dataclass(frozen=True)
 class SteeringState:
     """The plan so far (``None`` before the first step), the initial stance, the body pose of
-    each planned step, and the command the steps were last planned with."""
+    each planned step, the command the steps were last planned with, and each step's command."""
 
     def __deepcopy__(self, memo):
         return self
@@ -94,6 +94,7 @@ class SteeringState:
     initial_right: Foothold
     bodies: tuple = ()
     command: tuple = (0.0, 0.0, 0.0)
+    step_commands: tuple = ()  # per step: the command it was planned from (as scaled; zeros: a closing step)
 
     @property
     def n_steps(self) -> int:
@@ -175,6 +176,8 @@ def _replan(state: SteeringState, keep: int, command, options: SteeringOptions) 
     """Keep ``keep`` steps; then ``n_ahead`` steps of ``command`` or (``None``) a closing step."""
     steps = list(state.plan.steps[:keep]) if state.plan is not None else []
     bodies = list(state.bodies[:keep])
+    kept = tuple(state.step_commands[:keep])
+    zero = (0.0, 0.0, 0.0)
     if command is not None:
         scale = 1.0
         for _ in range(6):
@@ -182,23 +185,25 @@ def _replan(state: SteeringState, keep: int, command, options: SteeringOptions) 
             new, new_bodies = _command_steps(state, keep, twist, options)
             plan = _plan(state, steps + new, options)
             if plan is not None:
+                used = tuple(float(c) * scale for c in command)
                 return SteeringState(plan, state.initial_left, state.initial_right, tuple(bodies + new_bodies),
-                                     command)
+                                     command, kept + (used,) * len(new))
             scale *= 0.5
     # Stop: the other foot beside the last planned one (nothing if it is there already).
     last, other = state.last_feet(keep)
     if last is None:
-        return SteeringState(None, state.initial_left, state.initial_right, (), (0.0, 0.0, 0.0))
+        return SteeringState(None, state.initial_left, state.initial_right, (), zero)
     close = Foothold(last.local_point((0.0, -last.side.sign * options.step_width)), last.yaw, last.side.other)
     if np.allclose(close.position, other.position, atol=1e-9) and abs(wrap_angle(close.yaw - other.yaw)) < 1e-9:
         plan = _plan(state, steps, options)
-        return SteeringState(plan, state.initial_left, state.initial_right, tuple(bodies), (0.0, 0.0, 0.0))
+        return SteeringState(plan, state.initial_left, state.initial_right, tuple(bodies), zero, kept)
     plan = _plan(state, steps + [close], options)
     if plan is None:  # cannot close here: keep the plan as it is
         plan = _plan(state, steps, options)
-        return SteeringState(plan, state.initial_left, state.initial_right, tuple(bodies), (0.0, 0.0, 0.0))
+        return SteeringState(plan, state.initial_left, state.initial_right, tuple(bodies), zero, kept)
     body = stance_body(*(sorted([close, last], key=lambda f: f.side is Side.RIGHT)))
-    return SteeringState(plan, state.initial_left, state.initial_right, tuple(bodies + [body]), (0.0, 0.0, 0.0))
+    return SteeringState(plan, state.initial_left, state.initial_right, tuple(bodies + [body]), zero,
+                         kept + (zero,))
 
 
 def _command_steps(state: SteeringState, keep: int, twist: np.ndarray, options: SteeringOptions):

@@ -187,6 +187,8 @@ def run_steering(*, duration: float | None = 15.0, meshcat=None, script=(), sett
     summary = summarize(walked, logs, wall_time=wall, fall_time=monitor.time)
     summary.update(fall_time=monitor.time, fall_cause=monitor.cause, steered_steps=0 if final is None
                    else final.n_steps, stopped_by=stopped_by,
+                   step_commands=[list(c) for c in steering.get_steering_state(
+                       steering.GetMyContextFromRoot(root)).step_commands],
                    commands=[{"t": t, "velocity": list(c)} for t, c in applied])
     result = WalkResult(summary, logs, walked, monitor.time, monitor.cause)
     result.extra.update(sliders=sliders, steering=steering, simulator=simulator, meshcat=meshcat)
