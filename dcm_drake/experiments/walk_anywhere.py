@@ -193,3 +193,80 @@ def run_steering(*, duration: float | None = 15.0, meshcat=None, script=(), sett
     result = WalkResult(summary, logs, walked, monitor.time, monitor.cause)
     result.extra.update(sliders=sliders, steering=steering, simulator=simulator, meshcat=meshcat)
     return result
+
+
+# ---- acceptance walks and the footholds figure ----------------------------------------------------
+ACCEPTANCE_GOALS = ((2.0, 0.0, 0.0), (1.0, 1.0, math.pi / 2), (0.0, 0.0, math.pi), (-1.0, 0.5, 0.0), (0.0, 1.0, 0.0))
+ACCEPTANCE_VELOCITIES = ((0.3, 0.0, 0.0), (0.0, 0.1, 0.0), (0.2, 0.0, 0.3))
+
+
+def goal_walk(goal, **kwargs) -> dict:
+    """Walk :func:`~dcm_drake.core.footstep_planner.walk_to` ``goal`` on the humanoid; the figures
+    of the acceptance (final stance error against the goal stance, DCM error, QP failures)."""
+    from dcm_drake.core.footstep_planner import walk_to
+    from dcm_drake.experiments.walk import run_walk
+
+    plan = walk_to(goal)
+    result = run_walk(plan, progress=False, **kwargs)
+    s = result.summary
+    position, yaw = final_stance_error(result.walk, result.logs)
+    return dict(goal=list(goal), steps=plan.n_steps, fell=s["fell"], steps_completed=s["steps_completed"],
+                final_feet_error_m=position, final_feet_yaw_error_rad=yaw, dcm_error_rms=s["dcm_error_rms"],
+                qp_failures=s["qp_failures"], foothold_error_max=s["foothold_error_max"],
+                foothold_yaw_error_max=s["foothold_yaw_error_max"])
+
+
+def command_walk(velocity, duration: float = 8.0, t_step: float = 0.8, **kwargs) -> dict:
+    """Walk :func:`~dcm_drake.core.footstep_planner.velocity_walk` on the humanoid; the pelvis's
+    mean heading-frame velocity between the touchdowns of the second and the last commanded step."""
+    from dcm_drake.core.footstep_planner import velocity_walk
+    from dcm_drake.experiments.walk import run_walk
+
+    plan = velocity_walk(velocity, duration, t_step=t_step)
+    result = run_walk(plan, progress=False, **kwargs)
+    td = touchdown_times(result.logs)
+    n = max(1, round(duration / t_step))
+    mean = mean_body_velocity(pelvis_track(result.walk, result.logs), td[1], td[n - 1])
+    return dict(velocity=list(velocity), steps=plan.n_steps, fell=result.summary["fell"],
+                qp_failures=result.summary["qp_failures"], dcm_error_rms=result.summary["dcm_error_rms"],
+                mean_pelvis_velocity=mean.tolist(), window_s=[td[1], td[n - 1]])
+
+
+def plot_footholds(plans: dict, path, soles: dict | None = None) -> None:
+    """Top view of each plan's footholds (``{title: FootstepPlan}``), numbered in order (blue
+    left, red right; the initial stance hatched); ``soles``: ``{title: [(x, y, yaw, side)]}``
+    where the soles landed, drawn as outlines."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Polygon
+
+    from dcm_drake.core.footstep_planner import footprint
+    from dcm_drake.core.footstep_plan import Foothold
+
+    n = len(plans)
+    fig, axes = plt.subplots(1, n, figsize=(4.2 * n, 4.4))
+    axes = np.atleast_1d(axes)
+    for ax, (title, plan) in zip(axes, plans.items()):
+        for i, f in enumerate([plan.initial_left, plan.initial_right, *plan.steps]):
+            color = "tab:blue" if f.side is Side.LEFT else "tab:red"
+            corners = footprint(f, plan.foot)
+            ax.add_patch(Polygon(corners, closed=True, facecolor=color, alpha=0.25 if i >= 2 else 0.12,
+                                 edgecolor=color, hatch="//" if i < 2 else None, lw=0.8))
+            if i >= 2:
+                ax.annotate(str(i - 1), f.position[:2], ha="center", va="center", fontsize=7)
+            toe = f.local_point((0.09, 0.0))
+            ax.plot([f.position[0], toe[0]], [f.position[1], toe[1]], color=color, lw=0.8)
+        for x, y, yaw, side in (soles or {}).get(title, ()):
+            f = Foothold([x, y, 0.0], yaw, side)
+            ax.add_patch(Polygon(footprint(f, plan.foot), closed=True, fill=False, edgecolor="k", lw=0.5, ls="--"))
+        ax.set_aspect("equal")
+        ax.autoscale_view()
+        ax.margins(0.15)
+        ax.grid(True, alpha=0.3)
+        ax.set_title(title, fontsize=10)
+        ax.set_xlabel("x [m]")
+    axes[0].set_ylabel("y [m]")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
