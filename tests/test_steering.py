@@ -89,6 +89,21 @@ def test_zero_command_closes_the_feet_and_stands():
     assert go.plan.steps[5].side is close.side.other
 
 
+def test_sidesteps_starting_with_the_trailing_foot_keep_the_stance_width():
+    """Sideways commands whose first new foot is sometimes the trailing one (its first step
+    takes no sideways part): no step narrower than the stance, and no command scaled down."""
+    o = core.SteeringOptions()
+    s = core.update(start(), Phase.STANCE, 0, (0.3, 0, 0), o)
+    for j, vy in enumerate([0.1, -0.1, -0.1, 0.1, 0.1, 0.1, -0.1, 0.1, -0.1], start=1):
+        s = core.update(s, Phase.DOUBLE_SUPPORT, j, (0.0, vy, 0.0), o)
+    widths, previous = [], s.plan.first_stance_foot
+    for f in s.plan.steps:
+        widths.append(f.side.sign * local(previous, f)[1])
+        previous = f
+    assert min(widths) == pytest.approx(W)
+    assert all(abs(c[1]) == pytest.approx(0.1) for c in s.step_commands[3:])
+
+
 def test_an_infeasible_command_is_scaled_down():
     o = core.SteeringOptions()
     s = core.update(start(), Phase.STANCE, 0, (2.0, 0, 0), o)  # 1.6 m per step > max_step_length 0.9

@@ -218,8 +218,11 @@ def _command_steps(state: SteeringState, keep: int, twist: np.ndarray, options: 
         side = last.side.other
     n = options.n_ahead
     step = se2_exp(twist)
-    bodies = [body]
-    for _ in range(n + 1):
+    # A first step of the foot away from the sideways motion takes no sideways part (it
+    # would narrow the stance); the sideways motion starts with the leading foot.
+    first = se2_exp((twist[0], 0.0, twist[2])) if side.sign * twist[1] < 0 else step
+    bodies = [body, se2_compose(body, first)]
+    for _ in range(n):
         bodies.append(se2_compose(bodies[-1], step))
     feet = _footholds(bodies, [float(twist[1])] * (n + 2), side, options.step_width, close=False)[:n]
     return feet, [np.asarray(b) for b in bodies[1:n + 1]]
