@@ -165,7 +165,7 @@ def run_pipeline(script, duration, fixed_plan=None, options=None):
         builder.AddSystem(source)
     else:
         source = builder.AddSystem(FootstepSource(fixed_plan, accept_adjustments=False))
-    sm = builder.AddSystem(WalkingStateMachine(plan, 1e-3, 4, 0.5, event_offset=1e-6))
+    sm = builder.AddSystem(WalkingStateMachine(plan, 1e-3, 4, 0.5))
     gen = builder.AddSystem(DcmTrajectoryGenerator("cds", 0.8))
     connect_walking_pipeline(builder, source, sm, gen)
     if fixed_plan is None:

@@ -63,7 +63,7 @@ def test_moving_a_slider_in_the_page_steers_the_walk():
     builder = DiagramBuilder()
     source, sliders, steering = steering_diagram(meshcat, plan.initial_left, plan.initial_right, o, 1e-3)
     builder.AddSystem(source)
-    sm = builder.AddSystem(WalkingStateMachine(plan, 1e-3, 4, 0.5, event_offset=1e-6))
+    sm = builder.AddSystem(WalkingStateMachine(plan, 1e-3, 4, 0.5))
     gen = builder.AddSystem(DcmTrajectoryGenerator("cds", 0.8))
     connect_walking_pipeline(builder, source, sm, gen)
     for name in ("phase", "step_index"):

@@ -100,13 +100,14 @@ def stance_plan(start=(0.0, 0.0, 0.0), step_width: float = 0.19, **timing) -> Fo
 
 def run_steering(*, duration: float | None = 15.0, meshcat=None, script=(), settings=None, robot=None,
                  options=None, record=None, realtime_rate: float = 0.0, progress: bool | None = None,
-                 poll: float = 0.05, on_poll=None):
+                 poll: float | None = None, on_poll=None):
     """A walk steered by the Meshcat sliders of :class:`~dcm_drake.systems.steering.VelocityCommandSliders`
     until ``duration`` [s] (None: until the stop button or Ctrl-C), the stop button, Ctrl-C or a fall.
 
     ``script``: ``(t, (vx, vy, yaw_rate))`` pairs; at simulated time ``t`` the sliders are set
     to the command with ``Meshcat.SetSliderValue`` (as a user moving them would). ``on_poll``:
-    called as ``on_poll(t)`` between chunks of ``poll`` s. Returns a
+    called as ``on_poll(t)`` between chunks of ``poll`` s (default: the fall check's period,
+    :data:`~dcm_drake.experiments.walk.FALL_CHECK_PERIOD`). Returns a
     :class:`~dcm_drake.experiments.walk.WalkResult` whose summary (of the plan as it was
     finally extended) adds ``steered_steps``, ``stopped_by`` and ``commands``.
     """
@@ -115,11 +116,12 @@ def run_steering(*, duration: float | None = 15.0, meshcat=None, script=(), sett
 
     from pydrake.geometry import Meshcat
     from pydrake.systems.analysis import Simulator
+    from pydrake.systems.framework import EventStatus
 
     from dcm_drake.builders.humanoid_walk import WalkSettings, build_humanoid_walk
     from dcm_drake.core.steering import SteeringOptions
     from dcm_drake.errors import InvalidInputError
-    from dcm_drake.experiments.walk import FallMonitor, WalkResult, summarize
+    from dcm_drake.experiments.walk import FALL_CHECK_PERIOD, FallMonitor, WalkResult, summarize
     from dcm_drake.systems.steering import SLIDERS, STOP_BUTTON, steering_diagram
 
     settings = WalkSettings() if settings is None else settings
@@ -140,7 +142,7 @@ def run_steering(*, duration: float | None = 15.0, meshcat=None, script=(), sett
     root = simulator.get_mutable_context()
     walk.set_initial_state(root)
     monitor = FallMonitor(walk)
-    simulator.set_monitor(monitor)
+    poll = FALL_CHECK_PERIOD if poll is None else float(poll)
     if record is not None:
         meshcat.StartRecording(set_visualizations_while_recording=False)
     simulator.Initialize()
@@ -161,12 +163,12 @@ def run_steering(*, duration: float | None = 15.0, meshcat=None, script=(), sett
                 stopped_by = "stop button"
                 break
             target = t + poll if duration is None else min(duration, t + poll)
-            status = simulator.AdvanceTo(target)
+            simulator.AdvanceTo(target)
             if progress:
                 print(f"\r  t = {root.get_time():6.2f} s", end="", flush=True)
             if on_poll is not None:
                 on_poll(root.get_time())
-            if status.reason() == status.ReturnReason.kReachedTerminationCondition:
+            if monitor(root).severity() == EventStatus.Severity.kReachedTermination:
                 stopped_by = "fall"
                 break
     except KeyboardInterrupt:

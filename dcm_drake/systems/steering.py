@@ -70,8 +70,9 @@ class SteeringFootstepSource(LeafSystem):
     [rad/s], body frame) by :func:`dcm_drake.core.steering.update`, with inputs ``phase``
     and ``step_index`` from the walking state machine. State: the
     :class:`~dcm_drake.core.steering.SteeringState` (abstract). A periodic unrestricted
-    update every ``period`` at ``event_offset`` (before the state machine's tick, so that
-    the plan it latches at a single-support start already holds the newest command)."""
+    update every ``period`` (with the state machine's tick: it reads the phase of the
+    tick, after its transition; the plan it changes in a double support is the one the
+    state machine latches at the next single-support start)."""
 
     def __init__(self, initial_left: Foothold, initial_right: Foothold,
                  options: core.SteeringOptions = core.SteeringOptions(), period: float = 1e-3,
@@ -115,9 +116,8 @@ def steering_diagram(meshcat: Meshcat, initial_left: Foothold, initial_right: Fo
     ``(diagram, sliders, source)``."""
     builder = DiagramBuilder()
     sliders = builder.AddNamedSystem("velocity_command_sliders", VelocityCommandSliders(meshcat, ranges))
-    # The source ticks between the plant (offset 0) and the state machine (1e-3 period).
     source = builder.AddNamedSystem("steering_footstep_source", SteeringFootstepSource(
-        initial_left, initial_right, options, period, event_offset=0.5e-3 * period))
+        initial_left, initial_right, options, period))
     builder.Connect(sliders.GetOutputPort("velocity_command"), source.GetInputPort("velocity_command"))
     builder.ExportInput(source.GetInputPort("phase"), "phase")
     builder.ExportInput(source.GetInputPort("step_index"), "step_index")
