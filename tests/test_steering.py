@@ -104,6 +104,20 @@ def test_sidesteps_starting_with_the_trailing_foot_keep_the_stance_width():
     assert all(abs(c[1]) == pytest.approx(0.1) for c in s.step_commands[3:])
 
 
+@pytest.mark.parametrize("vy", [0.1, -0.1])
+def test_a_held_sideways_command_moves_the_body_every_step(vy):
+    """Replanned in every double support, each step moves the body vy * t_step sideways (but
+    the first, when it is the trailing foot's: it cannot narrow the stance)."""
+    o = core.SteeringOptions()
+    s = core.update(start(), Phase.STANCE, 0, (0.3, 0, 0), o)
+    for j in range(1, 10):
+        s = core.update(s, Phase.DOUBLE_SUPPORT, j, (0.0, vy, 0.0), o)
+    lateral = np.diff(np.array(s.bodies)[:, 1])
+    first = 3  # steps[3] (f_4) is the first planned from the sideways command
+    np.testing.assert_allclose(lateral[first:], vy * o.t_step, atol=1e-12)
+    assert lateral[first - 1] in (0.0, pytest.approx(vy * o.t_step))
+
+
 def test_an_infeasible_command_is_scaled_down():
     o = core.SteeringOptions()
     s = core.update(start(), Phase.STANCE, 0, (2.0, 0, 0), o)  # 1.6 m per step > max_step_length 0.9

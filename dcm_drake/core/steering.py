@@ -218,14 +218,26 @@ def _command_steps(state: SteeringState, keep: int, twist: np.ndarray, options: 
         side = last.side.other
     n = options.n_ahead
     step = se2_exp(twist)
-    # A first step of the foot away from the sideways motion takes no sideways part (it
-    # would narrow the stance); the sideways motion starts with the leading foot.
-    first = se2_exp((twist[0], 0.0, twist[2])) if side.sign * twist[1] < 0 else step
+    # A first step of the foot away from the sideways motion would narrow the stance by
+    # the sideways part unless the last foot stands out by as much (mid-sidestep): it takes
+    # only what the last foot's outward offset allows (none when a sidestep starts).
+    first = step
+    if side.sign * twist[1] < 0 and last is not None:
+        out = max(0.0, -side.sign * float(_in_frame(body, last.position)[1]) - options.step_width / 2)
+        lateral = math.copysign(min(abs(float(twist[1])), out), float(twist[1]))
+        first = se2_exp((twist[0], lateral, twist[2]))
     bodies = [body, se2_compose(body, first)]
     for _ in range(n):
         bodies.append(se2_compose(bodies[-1], step))
     feet = _footholds(bodies, [float(twist[1])] * (n + 2), side, options.step_width, close=False)[:n]
     return feet, [np.asarray(b) for b in bodies[1:n + 1]]
+
+
+def _in_frame(pose, point) -> np.ndarray:
+    """``point`` (x, y) in the frame of body ``pose``."""
+    c, s = math.cos(pose[2]), math.sin(pose[2])
+    dx, dy = point[0] - pose[0], point[1] - pose[1]
+    return np.array([c * dx + s * dy, -s * dx + c * dy])
 
 
 def _plan(state: SteeringState, steps: list, options: SteeringOptions) -> FootstepPlan | None:
