@@ -43,7 +43,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from dcm_drake.core.footstep_plan import FootGeometry, Foothold, FootstepPlan, PlanLimits, Side
+from dcm_drake.core.footstep_plan import FootGeometry, Foothold, FootstepPlan, Side
 from dcm_drake.errors import InvalidInputError
 
 PATH_CHOICES = ("auto", "arc", "turn_first")
@@ -164,8 +164,8 @@ def _foot(pose, side: Side, offset: float) -> Foothold:
     return Foothold([p[0], p[1], 0.0], wrap_angle(pose[2]), side)
 
 
-def _footholds(bodies: Sequence[np.ndarray], lateral: Sequence[float], first: Side, width: float,
-               close: bool = True) -> list[Foothold]:
+def place_footholds(bodies: Sequence[np.ndarray], lateral: Sequence[float], first: Side, width: float,
+                    close: bool = True) -> list[Foothold]:
     """Footholds of steps ``1..N`` at body poses ``bodies[1..N]`` (``bodies[0]``: the start),
     ``lateral[k]``: the sideways motion of step ``k + 1``; with ``close``, a last step that
     puts the other foot beside the last one (if it is not already there)."""
@@ -264,7 +264,7 @@ def _first_side(lateral: float, turn: float, default: str) -> Side:
 def _make_plan(start, bodies, lateral, first: Side, width: float, height, t_step: float, close: bool,
                timing: dict) -> FootstepPlan:
     left, right = stance_feet(start, width)
-    steps = _footholds(bodies, lateral, first, width, close=close)
+    steps = place_footholds(bodies, lateral, first, width, close=close)
     if height is not None:
         def lift(f: Foothold) -> Foothold:
             return Foothold([f.position[0], f.position[1], float(height(f.position[0], f.position[1]))], f.yaw,
@@ -379,7 +379,7 @@ def velocity_walk(velocity: Sequence[float], duration: float, *, start: Sequence
 
 def velocity_bodies(start: Sequence[float], twist_per_step: Sequence[float], n: int):
     """Body poses ``[start, B_1, ..., B_n]`` of ``n`` steps of a constant twist, and each
-    step's sideways motion (the list :func:`_footholds` takes)."""
+    step's sideways motion (the list :func:`place_footholds` takes)."""
     step = se2_exp(twist_per_step)
     bodies = [np.array(start, float)]
     for _ in range(n):
@@ -396,5 +396,5 @@ def continue_steps(body: Sequence[float], side: Side, twist_per_step: Sequence[f
     # The last foothold keeps the sideways offset as a step in the middle of a walk.
     lateral = lateral + [float(twist_per_step[1])]
     bodies_ext = bodies + [se2_compose(bodies[-1], se2_exp(twist_per_step))]
-    feet = _footholds(bodies_ext, lateral, side, width, close=False)[:n]
+    feet = place_footholds(bodies_ext, lateral, side, width, close=False)[:n]
     return feet, bodies[1:]

@@ -37,7 +37,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from dcm_drake.core.footstep_plan import FootGeometry, Foothold, FootstepPlan, PlanLimits, Side
-from dcm_drake.core.footstep_planner import _footholds, check_clearance, se2_compose, se2_exp, wrap_angle
+from dcm_drake.core.footstep_planner import place_footholds, check_clearance, se2_compose, se2_exp, wrap_angle
 from dcm_drake.core.walking_phases import Phase
 from dcm_drake.errors import InvalidInputError
 
@@ -229,7 +229,7 @@ def _command_steps(state: SteeringState, keep: int, twist: np.ndarray, options: 
     bodies = [body, se2_compose(body, first)]
     for _ in range(n):
         bodies.append(se2_compose(bodies[-1], step))
-    feet = _footholds(bodies, [float(twist[1])] * (n + 2), side, options.step_width, close=False)[:n]
+    feet = place_footholds(bodies, [float(twist[1])] * (n + 2), side, options.step_width, close=False)[:n]
     return feet, [np.asarray(b) for b in bodies[1:n + 1]]
 
 

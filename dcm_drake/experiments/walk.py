@@ -27,8 +27,8 @@ from dcm_drake.experiments.progress import advance
 from dcm_drake.robot_config import RobotConfig
 
 SUMMARY_KEYS = ("fell", "steps_completed", "dcm_error_rms", "dcm_error_max", "foothold_error_max",
-                "foothold_yaw_error_max", "final_position_error", "qp_failures", "qp_solve_ms_median", "qp_solve_ms_p99",
-                "real_time_factor", "max_foot_force_jump_N")
+                "foothold_yaw_error_max", "final_position_error", "qp_failures", "qp_solve_ms_median",
+                "qp_solve_ms_p99", "real_time_factor", "max_foot_force_jump_N")
 """The keys of ``walk_summary.json`` (an interface: keep them stable)."""
 
 
