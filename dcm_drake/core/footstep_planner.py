@@ -44,6 +44,7 @@ from typing import Callable, Sequence
 import numpy as np
 
 from dcm_drake.core.footstep_plan import FootGeometry, Foothold, FootstepPlan, Side
+from dcm_drake.core.immutable import shared_on_copy
 from dcm_drake.errors import InvalidInputError
 
 PATH_CHOICES = ("auto", "arc", "turn_first")
@@ -93,6 +94,7 @@ def se2_log(pose: Sequence[float]) -> np.ndarray:
 
 
 # ---- options -----------------------------------------------------------------------------------
+@shared_on_copy
 @dataclass(frozen=True)
 class StepOptions:
     """How the planners step (lengths in m, angles in rad; body motion per step).
@@ -107,9 +109,6 @@ class StepOptions:
     the footprints of a step's foot and the stance foot; ``first_foot``: the foot that moves
     first when neither sideways motion nor a turn decides it.
     """
-
-    def __deepcopy__(self, memo):
-        return self
 
     step_length: float = 0.25
     backward_step_length: float = 0.15

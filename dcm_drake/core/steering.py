@@ -39,17 +39,16 @@ import numpy as np
 from dcm_drake.core.footstep_plan import FootGeometry, Foothold, FootstepPlan, PlanLimits, Side
 from dcm_drake.core.footstep_planner import place_footholds, check_clearance, se2_compose, se2_exp, wrap_angle
 from dcm_drake.core.walking_phases import Phase
+from dcm_drake.core.immutable import shared_on_copy
 from dcm_drake.errors import InvalidInputError
 
 
+@shared_on_copy
 @dataclass(frozen=True)
 class SteeringOptions:
     """``t_step`` [s] per planned step, ``step_width`` [m], ``n_ahead`` steps planned past the kept
     ones (>= 3 for a preview of 4), ``replan_lag`` (0 or 1, module doc), ``zero_command``: below this (each component, m/s or
     rad/s) a command is zero, ``foot_clearance`` [m]; the plan's ``t_ds``, ... as ``timing``."""
-
-    def __deepcopy__(self, memo):
-        return self
 
     t_step: float = 0.8
     step_width: float = 0.19
@@ -81,13 +80,11 @@ class SteeringOptions:
                     t_initial_transfer=self.t_initial_transfer, foot=self.foot, limits=self.limits)
 
 
+@shared_on_copy
 @dataclass(frozen=True)
 class SteeringState:
     """The plan so far (``None`` before the first step), the initial stance, the body pose of
     each planned step, the command the steps were last planned with, and each step's command."""
-
-    def __deepcopy__(self, memo):
-        return self
 
     plan: FootstepPlan | None
     initial_left: Foothold
