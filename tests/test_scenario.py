@@ -41,12 +41,21 @@ def test_every_shipped_walk_scenario_loads_converts_and_round_trips(name, tmp_pa
     # block column on a terrain), plus one to bring the feet together; the run lasts the
     # wait, the initial transfer, every step and the settling time.
     spec = scenario.plan
-    if isinstance(spec, StraightWalk):
-        expected = spec.n_steps
+    if isinstance(spec, (WalkTo, Velocity)):  # planned: the last two feet side by side at the goal stance
+        goal = np.array(spec.goal if isinstance(spec, WalkTo) else _twist_end(
+            spec.velocity, round(spec.duration / scenario.timing.t_step) * scenario.timing.t_step))
+        ends = {f.side.value: f for f in setup.plan.steps[-2:]}
+        for side, sign in (("left", 1.0), ("right", -1.0)):
+            want = goal[:2] + sign * spec.step_width / 2 * np.array([-math.sin(goal[2]), math.cos(goal[2])])
+            np.testing.assert_allclose(ends[side].position[:2], want, atol=1e-6)
+            assert math.remainder(ends[side].yaw - goal[2], 2 * math.pi) == pytest.approx(0.0, abs=1e-9)
     else:
-        expected = (len(scenario.terrain.height_differences) if hasattr(scenario.terrain, "height_differences")
-                    else scenario.terrain.n_columns)
-    assert setup.plan.n_steps == expected + int(spec.close_feet)
+        if isinstance(spec, StraightWalk):
+            expected = spec.n_steps
+        else:
+            expected = (len(scenario.terrain.height_differences) if hasattr(scenario.terrain, "height_differences")
+                        else scenario.terrain.n_columns)
+        assert setup.plan.n_steps == expected + int(spec.close_feet)
     t = scenario.timing
     np.testing.assert_allclose(setup.plan.step_durations, t.t_step)
     expected_duration = (scenario.simulation.duration if scenario.simulation.duration is not None else
@@ -62,6 +71,15 @@ def test_every_shipped_walk_scenario_loads_converts_and_round_trips(name, tmp_pa
     nulls = load_scenario(shipped_scenarios()[name], [("controller.n_preview", None)])
     path.write_text(dump_scenario(nulls))
     assert load_scenario(path) == nulls and nulls.controller.n_preview is None
+
+
+def _twist_end(v, t):
+    """Closed form of the pose reached from the origin with the body-frame twist ``v`` in time ``t``."""
+    vx, vy, w = v
+    if w == 0:
+        return [vx * t, vy * t, 0.0]
+    a = w * t
+    return [(vx * math.sin(a) - vy * (1 - math.cos(a))) / w, (vx * (1 - math.cos(a)) + vy * math.sin(a)) / w, a]
 
 
 def _same_plan(a, b) -> bool:
