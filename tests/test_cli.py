@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from dcm_drake import cli
+from dcm_drake import cli, cli_experiments
 from dcm_drake.cli import build_parser, main, walk_csv_columns
 
 REPO = Path(__file__).resolve().parent.parent
@@ -249,7 +249,7 @@ def test_robustness_for_one_gain(tmp_path, capsys):
 
 
 def test_the_bench_sections_are_importable():
-    sections = cli._bench_sections()
+    sections = cli_experiments.bench_sections()
     assert {"reference", "systems"} <= set(sections)
     for run_, fmt in sections.values():
         assert callable(run_) and callable(fmt)
