@@ -1,0 +1,129 @@
+"""Step location and timing adjustment on the humanoid as a Drake system.
+
+A thin shell around :func:`dcm_drake.core.step_adjustment.adjust_step`: in every tick
+of a single support it solves the adjustment from the measured DCM and, when the
+result differs from the current plan, requests it from the footstep source
+(``FootstepSource.step_adjustment``); the walking state machine then re-previews the
+step (the DCM reference of the rest of the single support and the double support come
+from the adjusted footholds and touchdown time), the swing foot retargets, and the
+contact switches at the adjusted time. The nominal of every solve is the *original*
+plan's step, so once the disturbance has been absorbed the footholds return to the plan.
+The system is stateless: its output is a function of its inputs (the plan it compares
+with is the source's state).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import LeafSystem
+
+from dcm_drake.core.footstep_plan import Foothold, FootstepPlan
+from dcm_drake.core.generators import make_generator
+from dcm_drake.core.preview import DEFAULT_PREVIEW
+from dcm_drake.core.step_adjustment import (StepAdjustmentParams, StepProblem, adjust_step, step_targets,
+                                            terrain_regions)
+from dcm_drake.core.walking_phases import Phase
+from dcm_drake.errors import InvalidInputError, require_positive
+from dcm_drake.systems.footstep_source import StepAdjustment
+from dcm_drake.systems.walking_state_machine import SupportState
+
+ADJUSTMENT_LOG_SIZE = 6
+"""``[step, dx, dy, dz, dT, adjusting]``: the current plan's foothold of the step being
+taken minus the original plan's, its single-support duration minus the original one,
+and 1 while the current plan differs from the original for that step."""
+
+
+class HumanoidStepAdjuster(LeafSystem):
+    """Inputs ``dcm`` (3, the estimated DCM), ``support`` (abstract :class:`SupportState`)
+    and ``footstep_plan`` (abstract, the source's current plan). Outputs
+    ``step_adjustment`` (abstract :class:`StepAdjustment` or ``None``, for the footstep
+    source) and ``adjustment_log`` (:data:`ADJUSTMENT_LOG_SIZE`).
+
+    ``plan``: the original plan (the nominal of every solve); ``generator``, ``delta_z_vrp``,
+    ``g``, ``n_preview``: as the walk's DCM generator; ``terrain``: the
+    :class:`~dcm_drake.core.terrain.Terrain` (``None``: flat ground); ``period``: the
+    control period (touchdown times are rounded to it).
+    """
+
+    def __init__(self, plan: FootstepPlan, *, generator: str = "cds", delta_z_vrp: float = 0.8, g: float = 9.81,
+                 n_preview: int | None = DEFAULT_PREVIEW, terrain=None, period: float = 1e-3,
+                 params: StepAdjustmentParams = StepAdjustmentParams()):
+        super().__init__()
+        if not isinstance(plan, FootstepPlan):
+            raise InvalidInputError("HumanoidStepAdjuster.plan", "must be a FootstepPlan", type(plan).__name__)
+        if not isinstance(params, StepAdjustmentParams):
+            raise InvalidInputError("HumanoidStepAdjuster.params", "must be StepAdjustmentParams",
+                                    type(params).__name__)
+        self.plan = plan
+        self.params = params
+        self.period = require_positive("HumanoidStepAdjuster.period", period)
+        gen = make_generator(generator, delta_z_vrp, g)
+        self.omega = gen.omega
+        self.targets = step_targets(plan, gen, n_preview)
+        self.terrain = terrain
+        self.regions = terrain_regions(terrain, plan.foot.length, plan.foot.width, params.edge_margin)
+        self.half_sole = (0.5 * plan.foot.length, 0.5 * plan.foot.width)
+        self._dcm = self.DeclareVectorInputPort("dcm", 3)
+        self._support = self.DeclareAbstractInputPort("support", AbstractValue.Make(None))
+        self._plan = self.DeclareAbstractInputPort("footstep_plan", AbstractValue.Make(plan))
+        self.DeclareAbstractOutputPort("step_adjustment", lambda: AbstractValue.Make(None), self._calc_request)
+        self.DeclareVectorOutputPort("adjustment_log", ADJUSTMENT_LOG_SIZE, self._calc_log,
+                                     prerequisites_of_calc={self.input_port_ticket(self._support.get_index()),
+                                                            self.input_port_ticket(self._plan.get_index())})
+
+    def request(self, t: float, dcm, support: SupportState, plan: FootstepPlan) -> StepAdjustment | None:
+        """The adjustment to send at time ``t`` (``None``: keep the current plan)."""
+        if support is None or support.phase is not Phase.SINGLE_SUPPORT:
+            return None
+        k = support.step
+        if not 1 <= k <= min(plan.n_steps, self.plan.n_steps):
+            return None
+        p = self.params
+        t_end = support.phase_start + support.phase_duration
+        if t_end - t < p.freeze_time:
+            return None
+        target = self.targets[k - 1]
+        next_step = self.plan.steps[k] if k < self.plan.n_steps else None
+        problem = StepProblem(np.asarray(dcm, float), support.stance_foot, target,
+                              support.phase_start + target.single_support - t, t_end - t, next_step, self.omega,
+                              self.half_sole)
+        result = adjust_step(problem, p, plan.limits, self.regions, self.terrain, plan.limits.max_step_height)
+        if result is None:
+            return None
+        elapsed = t - support.phase_start
+        ticks = math.ceil((elapsed + result.remaining) / self.period - 1e-6)
+        single_support = max(ticks, 1) * self.period
+        foothold = Foothold(result.position, target.foothold.yaw, target.foothold.side)
+        if result.nominal:
+            foothold, single_support = target.foothold, target.single_support
+        current = plan.steps[k - 1]
+        current_ss = plan.step_durations[k - 1] - plan.t_ds
+        tolerance = 0.0 if result.nominal else p.tolerance
+        same_place = np.linalg.norm(current.position - foothold.position) <= tolerance
+        if same_place and abs(current_ss - single_support) < 0.5 * self.period:
+            return None
+        if same_place:
+            foothold = current
+        try:
+            plan.with_step(k - 1, foothold)
+        except InvalidInputError:
+            return None
+        return StepAdjustment(k - 1, foothold, single_support + plan.t_ds)
+
+    def _calc_request(self, context, output):
+        plan = self._plan.Eval(context)
+        output.set_value(self.request(context.get_time(), self._dcm.Eval(context), self._support.Eval(context), plan))
+
+    def _calc_log(self, context, output):
+        support: SupportState = self._support.Eval(context)
+        plan: FootstepPlan = self._plan.Eval(context)
+        v = np.zeros(ADJUSTMENT_LOG_SIZE)
+        if support is not None and support.phase is Phase.SINGLE_SUPPORT and 1 <= support.step <= plan.n_steps:
+            k = support.step
+            d = plan.steps[k - 1].position - self.plan.steps[k - 1].position
+            dT = plan.step_durations[k - 1] - self.plan.step_durations[k - 1]
+            v[:] = [k, *d, dT, float(np.any(d != 0.0) or dT != 0.0)]
+        output.SetFromVector(v)

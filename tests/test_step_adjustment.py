@@ -1,0 +1,246 @@
+"""Step location and timing adjustment on the humanoid (push recovery): the closed-form
+QP against Drake's QP solver, its prediction against integrating the DCM dynamics, the
+limits, the terrain, the swing retarget, and the walk it is built into."""
+
+import math
+
+import numpy as np
+import pytest
+from pydrake.solvers import MathematicalProgram, Solve
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+
+from dcm_drake.core.footstep_plan import Foothold, Side, straight_walk
+from dcm_drake.core.generators import make_generator
+from dcm_drake.core.preview import preview_window
+from dcm_drake.core.step_adjustment import (RetargetedSwing, StepAdjustmentParams, StepProblem, adjust_step,
+                                            sole_distance, step_targets, terrain_regions)
+from dcm_drake.core.swing_trajectory import SwingTrajectory
+from dcm_drake.core.terrain import Staircase
+from dcm_drake.core.walking_phases import Phase
+from dcm_drake.errors import InvalidInputError
+from dcm_drake.systems.footstep_source import FootstepSource, StepAdjustment
+from dcm_drake.systems.walking_state_machine import WalkingStateMachine
+
+DZ, G = 0.85, 9.81
+HALF_SOLE = (0.11, 0.05)
+
+
+@pytest.fixture(scope="module")
+def setup():
+    plan = straight_walk(6, 0.3, 0.19, t_step=0.8, t_ds=0.2, t_initial_transfer=0.8)
+    gen = make_generator("cds", DZ, G)
+    return plan, gen, step_targets(plan, gen, 4)
+
+
+def problem(plan, gen, targets, k, t, dcm_offset=(0.0, 0.0, 0.0)):
+    """SS_k of ``plan``, ``t`` s into it, the DCM ``dcm_offset`` off the reference."""
+    w = preview_window(plan, k, 4)
+    ss = gen.step_reference(w).single_support(0)
+    xi = ss.evaluate(t)[0] + np.asarray(dcm_offset)
+    T = ss.end_time - t
+    nxt = plan.steps[k] if k < plan.n_steps else None
+    return StepProblem(xi, w.feet[0], targets[k - 1], T, T, nxt, gen.omega, HALF_SOLE), ss
+
+
+def test_touchdown_map_matches_the_generator_for_a_moved_foothold(setup):
+    plan, gen, targets = setup
+    k = 3
+    moved = plan.with_step(k - 1, Foothold(plan.steps[k - 1].position + [0.07, -0.04, 0.0], 0.0,
+                                           plan.steps[k - 1].side))
+    ss = gen.step_reference(preview_window(moved, k, 4)).single_support(0)
+    tgt = targets[k - 1]
+    u, s = moved.steps[k - 1].position, preview_window(moved, k, 4).feet[0].position
+    np.testing.assert_allclose(tgt.a * u + tgt.a_stance * s + tgt.c0, ss.evaluate(ss.end_time)[0], atol=1e-12)
+
+
+@pytest.mark.parametrize("t", [0.05, 0.3, 0.55])
+def test_on_the_reference_nothing_changes(setup, t):
+    plan, gen, targets = setup
+    for k in range(1, plan.n_steps + 1):
+        prob, _ = problem(plan, gen, targets, k, t)
+        r = adjust_step(prob, StepAdjustmentParams(), plan.limits, terrain_regions(None, 0.22, 0.1, 0.01))
+        assert r.nominal
+        np.testing.assert_allclose(r.position, plan.steps[k - 1].position, atol=1e-12)
+        assert r.remaining == pytest.approx(prob.remaining_nominal, abs=1e-9)
+
+
+def test_small_errors_are_left_to_the_ankle(setup):
+    plan, gen, targets = setup
+    prob, _ = problem(plan, gen, targets, 3, 0.2, (0.01, -0.008, 0.0))
+    r = adjust_step(prob, StepAdjustmentParams(), plan.limits, terrain_regions(None, 0.22, 0.1, 0.01))
+    assert r.nominal and np.all(np.abs(r.ankle) < 0.5 * np.asarray(HALF_SOLE))
+
+
+def drake_qp(prob, params, limits, tau_bounds, c):
+    """The same QP (stance frame = world here: yaw 0), solved by Drake."""
+    tgt = prob.target
+    s = prob.stance.position[:2]
+    xi = prob.dcm[:2] - s
+    n = tgt.foothold.position[:2] - s
+    a = tgt.a[0]
+    const = tgt.a_stance[:2] * s + tgt.c0[:2] + a * s - s
+    tau_nom = math.exp(prob.omega * prob.remaining_nominal)
+    mp = MathematicalProgram()
+    u = mp.NewContinuousVariables(2, "u")
+    tau = mp.NewContinuousVariables(1, "tau")[0]
+    d = xi - c
+    res = [c[i] + tau * d[i] - a * u[i] - const[i] for i in range(2)]
+    mp.AddQuadraticCost(params.w_step * ((u[0] - n[0]) ** 2 + (u[1] - n[1]) ** 2)
+                        + params.w_offset * (res[0] ** 2 + res[1] ** 2) + params.w_time * (tau - tau_nom) ** 2)
+    side = tgt.foothold.side.sign
+    L, W, lat = limits.max_step_length, limits.max_step_width, params.min_lateral_distance
+    m = prob.next_step.position[:2] - s
+    lo = [max(-L, m[0] - L), max(lat, m[1] + lat) if side > 0 else max(-W, m[1] - W)]
+    hi = [min(L, m[0] + L), min(W, m[1] + W) if side > 0 else min(-lat, m[1] - lat)]
+    mp.AddBoundingBoxConstraint(lo, hi, u)
+    mp.AddBoundingBoxConstraint(*tau_bounds, tau)
+    result = Solve(mp)
+    assert result.is_success()
+    return result.GetSolution(u) + s, result.GetSolution(tau), result.get_optimal_cost()
+
+
+@pytest.mark.parametrize("offset", [(0.0, 0.12, 0.0), (0.0, -0.15, 0.0), (0.2, 0.05, 0.0), (-0.12, 0.0, 0.0),
+                                    (0.3, -0.3, 0.0)])
+def test_closed_form_equals_drakes_qp(setup, offset):
+    plan, gen, targets = setup
+    prob, _ = problem(plan, gen, targets, 3, 0.15, offset)
+    params = StepAdjustmentParams()
+    r = adjust_step(prob, params, plan.limits, terrain_regions(None, 0.22, 0.1, 0.01))
+    T_nom = prob.remaining_nominal
+    bounds = (math.exp(prob.omega * min(params.min_remaining_time, T_nom)),
+              math.exp(prob.omega * (T_nom + params.max_delay)))
+    u, tau, cost = drake_qp(prob, params, plan.limits, bounds, r.ankle)
+    assert r.cost == pytest.approx(cost, rel=1e-5, abs=1e-9)
+    np.testing.assert_allclose(r.position[:2], u, atol=1e-4)
+    assert r.tau == pytest.approx(tau, rel=1e-4)
+
+
+def test_prediction_is_the_integrated_dcm_dynamics(setup):
+    plan, gen, targets = setup
+    prob, _ = problem(plan, gen, targets, 2, 0.1, (0.05, 0.2, 0.0))
+    r = adjust_step(prob, StepAdjustmentParams(), plan.limits, terrain_regions(None, 0.22, 0.1, 0.01))
+    # xi' = omega (xi - r_vrp), the VRP's footprint at the stance sole plus the ankle's offset
+    r_vrp = prob.stance.position[:2] + r.ankle
+    xi = prob.dcm[:2].copy()
+    n = 20000
+    dt = r.remaining / n
+    for _ in range(n):  # midpoint rule
+        k1 = gen.omega * (xi - r_vrp)
+        xi = xi + dt * gen.omega * (xi + 0.5 * dt * k1 - r_vrp)
+    np.testing.assert_allclose(r.dcm_touchdown, xi, atol=1e-6)
+
+
+def test_a_large_push_moves_the_step_within_the_limits(setup):
+    plan, gen, targets = setup
+    params = StepAdjustmentParams()
+    k = 3  # the right foot swings, the left one stands
+    for offset in [(0.0, 0.25, 0.0), (0.0, -0.25, 0.0), (0.4, 0.0, 0.0), (-0.3, 0.0, 0.0)]:
+        prob, _ = problem(plan, gen, targets, k, 0.1, offset)
+        r = adjust_step(prob, params, plan.limits, terrain_regions(None, 0.22, 0.1, 0.01))
+        lateral = prob.stance.position[1] - r.position[1]
+        assert lateral >= params.min_lateral_distance - 1e-12
+        assert lateral <= plan.limits.max_step_width + 1e-12
+        assert abs(r.position[0] - prob.stance.position[0]) <= plan.limits.max_step_length + 1e-12
+        assert min(params.min_remaining_time, prob.remaining_nominal) - 1e-9 <= r.remaining
+        assert r.remaining <= prob.remaining_nominal + params.max_delay + 1e-9
+        assert not r.nominal
+    # pushed outwards (to the right): the right foot steps out to the right
+    prob, _ = problem(plan, gen, targets, k, 0.1, (0.0, -0.25, 0.0))
+    assert adjust_step(prob, params, plan.limits, terrain_regions(None, 0.22, 0.1, 0.01)).position[1] \
+        < plan.steps[k - 1].position[1] - 0.1
+    # pushed forwards: a longer step
+    prob, _ = problem(plan, gen, targets, k, 0.1, (0.3, 0.0, 0.0))
+    assert adjust_step(prob, params, plan.limits, terrain_regions(None, 0.22, 0.1, 0.01)).position[0] \
+        > plan.steps[k - 1].position[0] + 0.1
+
+
+def test_on_stairs_the_foot_lands_inside_a_tread():
+    terrain = Staircase()
+    plan = terrain.plan()
+    gen = make_generator("ht", DZ, G)
+    targets = step_targets(plan, gen, 4)
+    params = StepAdjustmentParams()
+    regions = terrain_regions(terrain, 0.22, 0.1, params.edge_margin)
+    hl, hw = 0.11, 0.05
+    for k in (2, 3, 5):
+        for offset in [(0.08, 0.0, 0.0), (0.15, 0.1, 0.0), (-0.1, -0.1, 0.0), (0.25, 0.0, 0.0)]:
+            prob, _ = problem(plan, gen, targets, k, 0.1, offset)
+            r = adjust_step(prob, params, plan.limits, regions, terrain, plan.limits.max_step_height)
+            x, y, z = r.position
+            for dx in (-hl - params.edge_margin, hl + params.edge_margin):
+                for dy in (-hw - params.edge_margin, hw + params.edge_margin):
+                    assert terrain.height(x + dx, y + dy) == pytest.approx(z)  # the whole sole on one tread
+            assert z == pytest.approx(terrain.height(x, y))
+
+
+def test_retargeted_swing_is_continuous_and_lands_at_rest():
+    base = SwingTrajectory([0.0, -0.1, 0.0], [0.3, -0.1, 0.0], 0.0, 0.0, 1.0, 0.6, 0.06)
+    for t_r in (1.05, 1.2, 1.45):
+        p, v, a = base.evaluate(t_r).position, base.evaluate(t_r).velocity, base.evaluate(t_r).acceleration
+        new = RetargetedSwing(t_r, p, v, a, [0.45, -0.25, 0.0], 1.5, 0.06, 1.0)
+        q, w, b = new.evaluate(t_r)
+        np.testing.assert_allclose(q, p, atol=1e-12)
+        np.testing.assert_allclose(w, v, atol=1e-9)
+        np.testing.assert_allclose(b, a, atol=1e-7)
+        q, w, b = new.evaluate(1.5)
+        np.testing.assert_allclose(q, [0.45, -0.25, 0.0], atol=1e-12)
+        np.testing.assert_allclose(w, 0.0, atol=1e-9)
+        np.testing.assert_allclose(b, 0.0, atol=1e-7)
+        # velocity and acceleration are the derivatives of the position (finite differences)
+        h = 1e-6
+        for t in np.linspace(t_r + 1e-3, 1.5 - 1e-3, 25):
+            (q0, _, _), (q1, w1, b1), (q2, _, _) = new.evaluate(t - h), new.evaluate(t), new.evaluate(t + h)
+            np.testing.assert_allclose((q2 - q0) / (2 * h), w1, atol=1e-5)
+            w0, w2 = new.evaluate(t - h)[1], new.evaluate(t + h)[1]
+            np.testing.assert_allclose((w2 - w0) / (2 * h), b1, atol=1e-3)
+        if t_r < 1.5 - 0.35 * 0.5:  # retargeted before the descent: it keeps the clearance
+            zs = [new.evaluate(t)[0][2] for t in np.linspace(t_r, 1.5, 200)]
+            assert max(zs) >= 0.06 - 1e-9
+
+
+def test_sole_distance_closed_forms():
+    def sole(x, y, z=0.0, L=0.22, W=0.1):
+        return np.array([[x + L / 2, y + W / 2, z], [x - L / 2, y + W / 2, z], [x - L / 2, y - W / 2, z],
+                         [x + L / 2, y - W / 2, z]])
+
+    assert sole_distance(sole(0, 0.095), sole(0, -0.095)) == pytest.approx(0.09, abs=1e-12)
+    assert sole_distance(sole(0, 0.0), sole(0.1, 0.02)) == 0.0
+    assert sole_distance(sole(0, 0.0), sole(0.0, 0.0, 0.07)) == pytest.approx(0.07, abs=1e-12)
+    # corner to corner
+    assert sole_distance(sole(0, 0), sole(0.22 + 0.03, 0.1 + 0.04)) == pytest.approx(0.05, abs=1e-12)
+
+
+def test_params_reject_bad_values():
+    with pytest.raises(InvalidInputError, match="ankle_fraction"):
+        StepAdjustmentParams(ankle_fraction=1.5)
+    with pytest.raises(InvalidInputError, match="freeze_time"):
+        StepAdjustmentParams(freeze_time=0.3, min_remaining_time=0.2)
+    with pytest.raises(InvalidInputError, match="w_step"):
+        StepAdjustmentParams(w_step=0.0)
+
+
+def test_timing_adjustment_moves_the_contact_switch():
+    """A new step duration sent in SS_1 ends SS_1 at the adjusted time, and the window
+    follows mid-step (the state machine re-previews it)."""
+    plan = straight_walk(3, 0.3, t_step=0.8, t_ds=0.2, t_initial_transfer=0.0)
+    b = DiagramBuilder()
+    source = b.AddSystem(FootstepSource(plan))
+    sm = b.AddSystem(WalkingStateMachine(plan, follow_plan_in_single_support=True))
+    b.Connect(source.get_output_port(), sm.GetInputPort("footstep_plan"))
+    b.ExportInput(source.GetInputPort("step_adjustment"), "adjust")
+    d = b.Build()
+    sim = Simulator(d)
+    ctx = sim.get_mutable_context()
+    d.get_input_port(0).FixValue(ctx, None)
+    sim.AdvanceTo(0.2)
+    moved = Foothold([0.4, -0.2, 0.0], 0.0, Side.RIGHT)
+    d.get_input_port(0).FixValue(ctx, StepAdjustment(0, moved, 0.65))  # SS_1: 0.45 s instead of 0.6 s
+    sim.AdvanceTo(0.3)
+    s = sm.get_walking_state(sm.GetMyContextFromRoot(ctx))
+    assert s.phase is Phase.SINGLE_SUPPORT and s.duration == pytest.approx(0.45)
+    np.testing.assert_allclose(s.window.feet[1].position, moved.position)
+    sim.AdvanceTo(0.451)
+    s = sm.get_walking_state(sm.GetMyContextFromRoot(ctx))
+    assert s.phase is Phase.DOUBLE_SUPPORT and s.phase_start == pytest.approx(0.45, abs=1.5e-3)
+    np.testing.assert_allclose(s.right.position, moved.position)
