@@ -15,10 +15,12 @@ from dcm_drake.errors import InvalidInputError
 @shared_on_copy
 @dataclass(frozen=True)
 class StepAdjustment:
-    """A request to move ``steps[index]`` (0-based) of the plan to ``foothold``."""
+    """A request to move ``steps[index]`` (0-based) of the plan to ``foothold`` (and, if
+    ``duration`` is given, to set ``step_durations[index]`` to it: timing adjustment)."""
 
     index: int
     foothold: Foothold
+    duration: float | None = None
 
 
 class FootstepSource(LeafSystem):
@@ -72,8 +74,14 @@ class FootstepSource(LeafSystem):
             return EventStatus.DidNothing()
         plan = self.get_plan(context)
         current = plan.steps[request.index]
+        retime = request.duration is not None and request.duration != plan.step_durations[request.index]
         if (current.side is request.foothold.side and current.yaw == request.foothold.yaw
-                and (current.position == request.foothold.position).all()):
+                and (current.position == request.foothold.position).all() and not retime):
             return EventStatus.DidNothing()
-        state.get_mutable_abstract_state(self._plan_index).set_value(plan.with_step(request.index, request.foothold))
+        new = plan.with_step(request.index, request.foothold)
+        if retime:
+            durations = list(new.step_durations)
+            durations[request.index] = float(request.duration)
+            new = new.replace(step_durations=tuple(durations))
+        state.get_mutable_abstract_state(self._plan_index).set_value(new)
         return EventStatus.Succeeded()

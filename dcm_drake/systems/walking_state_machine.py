@@ -124,7 +124,7 @@ class WalkingStateMachine(LeafSystem):
 
     def __init__(self, initial_plan: FootstepPlan, period: float = 1e-3,
                  n_preview: int | None = DEFAULT_PREVIEW, start_time: float = 0.0,
-                 preview_capacity: int | None = None):
+                 preview_capacity: int | None = None, follow_plan_in_single_support: bool = False):
         super().__init__()
         require_positive("WalkingStateMachine.period", period)
         check_preview(n_preview)
@@ -135,6 +135,9 @@ class WalkingStateMachine(LeafSystem):
             raise InvalidInputError("WalkingStateMachine.start_time", "must be finite or +inf", start_time)
         self.period = float(period)
         self.n_preview = n_preview
+        # Online step adjustment: re-preview the current step (footholds and its single
+        # support's duration) whenever the plan changes them during the single support.
+        self.follow_plan_in_single_support = bool(follow_plan_in_single_support)
         self.start_time = float(start_time)
         # Feet a latched window can hold: the preview, or (previewing all steps) the
         # initial plan's and 64 more for plans extended while walking.
@@ -251,6 +254,11 @@ class WalkingStateMachine(LeafSystem):
             if plan is None or plan.n_steps <= s.step or t < self.start_time - TRANSITION_TOLERANCE:
                 return s
             return self._enter_step(s, plan, s.step + 1, t)
+        if (self.follow_plan_in_single_support and s.phase is Phase.SINGLE_SUPPORT and plan is not None
+                and s.step <= plan.n_steps):
+            fresh = preview_window(plan, s.step, self.n_preview)
+            if not same_window(fresh, s.window):
+                s = replace(s, window=fresh)
         if t - s.phase_start < s.duration - TRANSITION_TOLERANCE:
             return s
         if s.phase is Phase.INITIAL_TRANSFER:
