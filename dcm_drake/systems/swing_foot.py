@@ -14,6 +14,8 @@ from dcm_drake.core.footstep_plan import Side
 from dcm_drake.core.swing_trajectory import SwingSample, SwingTrajectory
 from dcm_drake.core.walking_phases import Phase
 from dcm_drake.errors import InvalidInputError, require_finite
+from dcm_drake.systems.retargeting import (RETARGET_SIZE, RetargetedTrajectory, base_end, planned_record,
+                                           record_step, retarget_record, retargeted_swing)
 from dcm_drake.systems.walking_state_machine import SupportState
 
 _LATCH = 7  # step of the latched liftoff, sole position (3), roll, pitch, yaw
@@ -48,10 +50,17 @@ class SwingFootTrajectory(LeafSystem):
     machine's outputs already show it) the reference starts from the sole pose of the
     plant state at that tick, and the update stores that pose; later ticks read it back.
     The trajectory is rebuilt only when where it starts or ends changes.
+
+    ``retarget`` (online step adjustment): when the plan moves the swing foot's target or
+    its touchdown time mid-swing, the reference continues from its own position, velocity
+    and acceleration at that tick to the new target
+    (:class:`~dcm_drake.core.step_adjustment.RetargetedSwing`, clearance kept) instead of
+    jumping to the trajectory it would have had (:mod:`dcm_drake.systems.retargeting`;
+    the record lives in the discrete state, computed and stored like the latch).
     """
 
     def __init__(self, plant, model, clearance: float = 0.06, travel: tuple[float, float] = (0.15, 0.80),
-                 terrain=None, foot_length: float = 0.22, period: float = 1e-3):
+                 terrain=None, foot_length: float = 0.22, period: float = 1e-3, retarget: bool = False):
         super().__init__()
         require_finite("SwingFootTrajectory.clearance", clearance)
         if clearance < 0:
@@ -71,9 +80,18 @@ class SwingFootTrajectory(LeafSystem):
             prerequisites_of_calc={self.input_port_ticket(self._support.get_index()),
                                    self.input_port_ticket(self._state.get_index()),
                                    self.discrete_state_ticket(self._latch)})
+        prerequisites = {self.input_port_ticket(self._support.get_index()), self._liftoff.ticket()}
+        self.retarget = bool(retarget)
+        if self.retarget:
+            self._retarget = self.DeclareDiscreteState(np.full(RETARGET_SIZE, np.nan))
+            self._record = self.DeclareCacheEntry(
+                "retarget_record", ValueProducer(allocate=lambda: AbstractValue.Make(None), calc=self._calc_record),
+                prerequisites_of_calc={self.input_port_ticket(self._support.get_index()), self._liftoff.ticket(),
+                                       self.discrete_state_ticket(self._retarget), self.time_ticket()})
+            prerequisites.add(self._record.ticket())
         self._trajectory = self.DeclareCacheEntry(
             "swing_trajectory", ValueProducer(allocate=lambda: AbstractValue.Make(None), calc=self._calc_trajectory),
-            prerequisites_of_calc={self.input_port_ticket(self._support.get_index()), self._liftoff.ticket()})
+            prerequisites_of_calc=prerequisites)
         self.DeclareAbstractOutputPort("swing_reference", lambda: AbstractValue.Make(None), self._calc_reference)
         self.DeclareVectorOutputPort("swing_position_desired", 4, self._calc_position)
         self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update_latch)
@@ -102,10 +120,56 @@ class SwingFootTrajectory(LeafSystem):
     def _update_latch(self, context, discrete_state):
         liftoff = self._liftoff.Eval(context)
         latched = context.get_discrete_state(self._latch).value()
-        if liftoff is None or latched[0] == liftoff[0]:
-            return EventStatus.DidNothing()
-        discrete_state.set_value(self._latch, liftoff)
-        return EventStatus.Succeeded()
+        changed = False
+        if liftoff is not None and latched[0] != liftoff[0]:
+            discrete_state.set_value(self._latch, liftoff)
+            changed = True
+        if self.retarget:
+            record = self._record.Eval(context)
+            if record is not None and not np.array_equal(record, context.get_discrete_state(self._retarget).value(),
+                                                         equal_nan=True):
+                discrete_state.set_value(self._retarget, record)
+                changed = True
+        return EventStatus.Succeeded() if changed else EventStatus.DidNothing()
+
+    def _calc_record(self, context, value):
+        """The retarget record of this tick (``None`` outside a single support): the stored
+        one; a fresh one at liftoff; a new retarget when the target or touchdown time moved."""
+        support: SupportState = self._support.Eval(context)
+        liftoff = self._liftoff.Eval(context)
+        if support.phase is not Phase.SINGLE_SUPPORT or liftoff is None:
+            value.set_value(None)
+            return
+        stored = context.get_discrete_state(self._retarget).value()
+        if record_step(stored) != support.step:
+            value.set_value(planned_record(support))
+            return
+        previous = self._build(support, liftoff, stored)
+        new = retarget_record(stored, support, previous, context.get_time(), self._obstacle, self.clearance)
+        value.set_value(stored.copy() if new is None else new)
+
+    def _obstacle(self, support: SupportState, start, end) -> float:
+        if self.terrain is not None:
+            return self.terrain.max_height_along(start, end, self.foot_margin)
+        return max(support.stance_foot.position[2], support.foot(support.swing_side).position[2])
+
+    def _build(self, support: SupportState, liftoff, record=None):
+        """The swing of this single support: to the target and touchdown time of the record
+        (when retargeting) or of ``support``."""
+        planned = support.foot(support.swing_side)
+        target = support.swing_target
+        start, roll, pitch = liftoff[1:4], liftoff[4], liftoff[5]  # where the foot really left the ground
+        end, duration = target.position, support.phase_duration
+        if record is not None:
+            end, t_end = base_end(record)
+            duration = t_end - support.phase_start
+        swing = SwingTrajectory(
+            start, end, planned.yaw, target.yaw, support.phase_start, duration,
+            self.clearance, self.travel[0], self._obstacle(support, start, end), travel_end=self.travel[1],
+            start_roll=roll, start_pitch=pitch)
+        if record is not None and record[0] > 0.5:
+            swing = RetargetedTrajectory(swing, retargeted_swing(record, support.phase_start, self.travel[1]))
+        return swing
 
     def _calc_trajectory(self, context, value):
         support: SupportState = self._support.Eval(context)
@@ -115,21 +179,14 @@ class SwingFootTrajectory(LeafSystem):
             return
         planned = support.foot(support.swing_side)
         target = support.swing_target
+        record = self._record.Eval(context) if self.retarget else None
         key = (support.step, support.swing_side, target.yaw, planned.yaw, support.phase_start,
                support.phase_duration, liftoff.tobytes(), target.position.tobytes(), planned.position.tobytes(),
-               support.stance_foot.position.tobytes())
+               support.stance_foot.position.tobytes(), None if record is None else record.tobytes())
         previous = value.get_value()
         if previous is not None and previous[2] == key:
             return
-        start, roll, pitch = liftoff[1:4], liftoff[4], liftoff[5]  # where the foot really left the ground
-        if self.terrain is not None:
-            obstacle = self.terrain.max_height_along(start, target.position, self.foot_margin)
-        else:
-            obstacle = max(support.stance_foot.position[2], planned.position[2])
-        value.set_value((support.swing_side, SwingTrajectory(
-            start, target.position, planned.yaw, target.yaw, support.phase_start, support.phase_duration,
-            self.clearance, self.travel[0], obstacle, travel_end=self.travel[1], start_roll=roll,
-            start_pitch=pitch), key))
+        value.set_value((support.swing_side, self._build(support, liftoff, record), key))
 
     def _calc_reference(self, context, output):
         trajectory = self._trajectory.Eval(context)
