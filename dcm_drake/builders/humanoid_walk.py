@@ -26,6 +26,7 @@ from dcm_drake.core.dcm_trajectory import check_generator_for_plan
 from dcm_drake.core.footstep_plan import FootstepPlan
 from dcm_drake.core.force_mapping import QpWeights, TaskGains
 from dcm_drake.core.preview import DEFAULT_PREVIEW
+from dcm_drake.core.step_adjustment import StepAdjustmentParams
 from dcm_drake.core.terrain import Terrain
 from dcm_drake.errors import InvalidInputError, require_finite, require_positive
 from dcm_drake.robot_config import RobotConfig, load_robot_config
@@ -37,6 +38,7 @@ from dcm_drake.systems.contact_force_sensor import ContactForceSensor
 from dcm_drake.systems.dcm_controller import DcmController
 from dcm_drake.systems.dcm_trajectory_generator import DcmTrajectoryGenerator
 from dcm_drake.systems.footstep_source import FootstepSource
+from dcm_drake.systems.humanoid_step_adjuster import HumanoidStepAdjuster
 from dcm_drake.systems.force_mapping_qp import ForceMappingQP
 from dcm_drake.systems.perturbations import ComMeasurementOffset, SampledForceLag
 from dcm_drake.systems.pushes import PushSource
@@ -71,6 +73,8 @@ class WalkSettings:
     com_estimate_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)  # [m] delta_x of (37): the controller
     # (DCM law, QP, toe-off projection) sees the CoM this far from where it is; the logs keep the true CoM / DCM
     force_lag_k_f: float | None = None  # [1/s] k_f of (44): the leg force lags the commanded one; None: no lag
+    step_adjustment: bool = False  # push recovery: adjust the next foothold and touchdown time online
+    step_adjustment_params: StepAdjustmentParams = field(default_factory=StepAdjustmentParams)
 
     def __post_init__(self):
         require_positive("WalkSettings.k_xi", self.k_xi)
@@ -223,13 +227,16 @@ def build_humanoid_walk(plan: FootstepPlan, robot: RobotConfig | None = None,
 
     if footstep_source is None:
         source = builder.AddNamedSystem("footstep_source", FootstepSource(plan, s.control_period,
-                                                                          accept_adjustments=False))
+                                                                          accept_adjustments=s.step_adjustment))
     else:
+        if s.step_adjustment and not footstep_source.HasInputPort("step_adjustment"):
+            raise InvalidInputError("WalkSettings.step_adjustment", "needs a footstep source with a "
+                                    "step_adjustment input", type(footstep_source).__name__)
         source = builder.AddSystem(footstep_source)
     # Every controller system ticks with the plant: one simulator step per control tick
     # (the state machine's outputs show the tick's transition; see WalkingStateMachine).
     sm = builder.AddNamedSystem("walking_state_machine", WalkingStateMachine(
-        plan, s.control_period, s.n_preview, s.start_time))
+        plan, s.control_period, s.n_preview, s.start_time, follow_plan_in_single_support=s.step_adjustment))
     gen = builder.AddNamedSystem("dcm_trajectory_generator", DcmTrajectoryGenerator(s.generator, dz, s.g))
     check_generator_for_plan(gen.generator, plan)
     estimator = builder.AddNamedSystem("centroidal_state_estimator",
@@ -238,7 +245,7 @@ def build_humanoid_walk(plan: FootstepPlan, robot: RobotConfig | None = None,
     controller = builder.AddNamedSystem("dcm_controller", DcmController(s.k_xi, dz, mass_hat, s.g))
     swing = builder.AddNamedSystem("swing_foot_trajectory", SwingFootTrajectory(
         control_plant, control_model, s.swing_clearance, s.swing_travel, terrain, plan.foot.length,
-        s.control_period))
+        s.control_period, retarget=s.step_adjustment))
     qp = builder.AddNamedSystem("force_mapping_qp", ForceMappingQP(
         control_plant, control_model, plan.foot, period=s.control_period, weights=s.weights, gains=s.gains,
         mu=s.mu, solver=s.solver))
@@ -297,6 +304,15 @@ def build_humanoid_walk(plan: FootstepPlan, robot: RobotConfig | None = None,
     builder.Connect(swing.GetOutputPort("swing_reference"), qp.GetInputPort("swing_reference"))
     builder.Connect(qp.GetOutputPort("actuation"), plant.get_actuation_input_port(instance))
     builder.Connect(plant.get_contact_results_output_port(), sensor.GetInputPort("contact_results"))
+    adjuster = None
+    if s.step_adjustment:
+        adjuster = builder.AddNamedSystem("step_adjuster", HumanoidStepAdjuster(
+            plan, generator=s.generator, delta_z_vrp=dz, g=s.g, n_preview=s.n_preview, terrain=terrain,
+            period=s.control_period, params=s.step_adjustment_params))
+        builder.Connect(estimator.GetOutputPort("dcm"), adjuster.GetInputPort("dcm"))
+        builder.Connect(sm.GetOutputPort("support"), adjuster.GetInputPort("support"))
+        builder.Connect(source.GetOutputPort("footstep_plan"), adjuster.GetInputPort("footstep_plan"))
+        builder.Connect(adjuster.GetOutputPort("step_adjustment"), source.GetInputPort("step_adjustment"))
     if pushes:
         push = builder.AddNamedSystem("pushes", PushSource(model.torso_body, pushes))
         builder.Connect(push.get_output_port(), plant.get_applied_spatial_force_input_port())
@@ -321,6 +337,8 @@ def build_humanoid_walk(plan: FootstepPlan, robot: RobotConfig | None = None,
         ports[name] = port
     if s.toe_off:
         ports["toe_off"] = toe.GetOutputPort("toe_off")
+    if adjuster is not None:
+        ports["step_adjustment"] = adjuster.GetOutputPort("adjustment_log")
     logger, log_columns = _add_logs(builder, ports, s.log_period)
     if meshcat is not None:
         # Meshcat only (AddDefaultVisualization would also publish LCM messages, and
@@ -345,5 +363,7 @@ def build_humanoid_walk(plan: FootstepPlan, robot: RobotConfig | None = None,
     if s.toe_off:
         systems.update(toe_off_switch=toe, toe_off_ecmp_projection=projection)
     systems.update(perturbations)
+    if adjuster is not None:
+        systems["step_adjuster"] = adjuster
     return HumanoidWalk(diagram, plan, s, plant, model, control_plant, control_model, q0, dz, mass, systems,
                         logger, log_columns, meshcat, terrain)

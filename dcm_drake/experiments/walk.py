@@ -28,7 +28,8 @@ from dcm_drake.robot_config import RobotConfig
 
 SUMMARY_KEYS = ("fell", "steps_completed", "dcm_error_rms", "dcm_error_max", "foothold_error_max",
                 "foothold_yaw_error_max", "final_position_error", "qp_failures", "qp_solve_ms_median",
-                "qp_solve_ms_p99", "real_time_factor", "max_foot_force_jump_N")
+                "qp_solve_ms_p99", "real_time_factor", "max_foot_force_jump_N", "steps_adjusted",
+                "max_foothold_adjustment", "min_foot_distance")
 """The keys of ``walk_summary.json`` (an interface: keep them stable)."""
 
 
@@ -171,6 +172,42 @@ def sole_yaws(walk: HumanoidWalk, q: np.ndarray) -> np.ndarray:
     return np.array([math.atan2(r[1, 0], r[0, 0]) for r in R])
 
 
+def min_foot_distance(walk: HumanoidWalk, logs) -> float:
+    """The smallest distance [m] between the two soles (rectangles of the plan's foot
+    size at the sole frames) over the logged states."""
+    from dcm_drake.core.step_adjustment import sole_distance
+
+    _, x = logs["state"]
+    if len(x) == 0:
+        return math.nan
+    plant, ctx = walk.control_plant, walk.control_plant.CreateDefaultContext()
+    hl, hw = 0.5 * walk.plan.foot.length, 0.5 * walk.plan.foot.width
+    local = np.array([[hl, hw, 0.0], [-hl, hw, 0.0], [-hl, -hw, 0.0], [hl, -hw, 0.0]])
+    nq, best = walk.control_model.nq, math.inf
+    for q in x[:, :nq]:
+        if not np.all(np.isfinite(q)):
+            break
+        plant.SetPositions(ctx, q)
+        corners = []
+        for f in walk.control_model.feet:
+            X = f.sole_frame.CalcPoseInWorld(ctx)
+            corners.append(local @ X.rotation().matrix().T + X.translation())
+        best = min(best, sole_distance(*corners))
+    return float(best)
+
+
+def adjustment_summary(logs) -> tuple[int, float]:
+    """``(steps_adjusted, max_foothold_adjustment [m])`` from the step adjuster's log
+    (zero without the adjuster): steps whose foothold or touchdown time left the plan."""
+    if "step_adjustment" not in logs:
+        return 0, 0.0
+    _, a = logs["step_adjustment"]
+    moved = np.linalg.norm(a[:, 1:4], axis=1)
+    adjusted = (moved > 0.0) | (a[:, 4] != 0.0)
+    steps = {int(k) for k in a[adjusted, 0] if k >= 1}
+    return len(steps), float(moved.max()) if len(moved) else 0.0
+
+
 def summarize(walk: HumanoidWalk, logs, *, wall_time: float, fall_time: float | None) -> dict:
     plan = walk.plan
     t, dcm = logs["dcm"]
@@ -222,6 +259,7 @@ def summarize(walk: HumanoidWalk, logs, *, wall_time: float, fall_time: float | 
     jump = float(np.abs(np.diff(fz, axis=0)).max()) if len(fz) > 1 else 0.0
     solve = status[:, 1][status[:, 1] > 0] if len(status) else np.zeros(1)
     sim_time = float(t[-1]) if len(t) else 0.0
+    steps_adjusted, max_adjustment = adjustment_summary(logs)
     extra = standing_summary(walk, logs, fall_time) if standing else {}
     # Why a value is missing (NaN here, null in walk_summary.json).
     null_reasons = {}
@@ -246,6 +284,9 @@ def summarize(walk: HumanoidWalk, logs, *, wall_time: float, fall_time: float | 
         "qp_solve_ms_p99": float(np.percentile(solve, 99)),
         "real_time_factor": sim_time / wall_time if wall_time > 0 else math.nan,
         "max_foot_force_jump_N": jump,
+        "steps_adjusted": steps_adjusted,
+        "max_foothold_adjustment": max_adjustment,
+        "min_foot_distance": min_foot_distance(walk, logs),
         "null_reasons": null_reasons,
     }
 
