@@ -187,6 +187,8 @@ def min_foot_distance(walk: HumanoidWalk, logs) -> float:
     for q in x[:, :nq]:
         if not np.all(np.isfinite(q)):
             break
+        if not np.any(q):  # a log sample taken before the first state (all zeros)
+            continue
         plant.SetPositions(ctx, q)
         corners = []
         for f in walk.control_model.feet:
