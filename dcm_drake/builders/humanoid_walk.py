@@ -353,8 +353,10 @@ def build_humanoid_walk(plan: FootstepPlan, robot: RobotConfig | None = None,
             visible_by_default=False))
         ContactVisualizer.AddToBuilder(builder, plant, meshcat, ContactVisualizerParams(
             newtons_per_meter=1000.0, radius=0.004))  # 0.1 m per 100 N
-        add_walk_markers(builder, meshcat, dict(generator=gen, estimator=estimator, controller=controller,
-                                                state_machine=sm), plan, dz)
+        marked = dict(generator=gen, estimator=estimator, controller=controller, state_machine=sm)
+        if s.step_adjustment:
+            marked["source"] = source
+        add_walk_markers(builder, meshcat, marked, plan, dz)
         frame_plan_camera(meshcat, plan)
     diagram = builder.Build()
     diagram.set_name("humanoid_walk")

@@ -61,8 +61,8 @@ class StepAdjustmentParams:
     (the foot is coming down); ``edge_margin`` [m]: the whole sole at least this far
     inside a tread or block; ``ankle_fraction``: the share of the half sole the CoP may
     use before the robot steps; ``w_step``, ``w_offset``, ``w_time``: the cost weights
-    (per m^2, m^2, and per unit of ``exp(omega T)`` squared); ``tolerance`` [m]: changes
-    smaller than this (and timing changes under a control period) are not sent.
+    (per m^2, m^2, and per unit of ``exp(omega T)`` squared); ``tolerance`` [m] and
+    ``time_tolerance`` [s]: foothold and touchdown changes smaller than these are not sent.
     """
 
     min_lateral_distance: float = 0.13
@@ -75,11 +75,12 @@ class StepAdjustmentParams:
     w_offset: float = 10.0
     w_time: float = 0.01
     tolerance: float = 0.002
+    time_tolerance: float = 0.01
 
     def __post_init__(self):
         P = "StepAdjustmentParams"
         for name in ("min_lateral_distance", "min_remaining_time", "max_delay", "freeze_time", "edge_margin",
-                     "w_step", "w_offset", "w_time", "tolerance"):
+                     "w_step", "w_offset", "w_time", "tolerance", "time_tolerance"):
             v = getattr(self, name)
             require_finite(f"{P}.{name}", v)
             if v < 0:

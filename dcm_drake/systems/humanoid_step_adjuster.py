@@ -101,12 +101,15 @@ class HumanoidStepAdjuster(LeafSystem):
             foothold, single_support = target.foothold, target.single_support
         current = plan.steps[k - 1]
         current_ss = plan.step_durations[k - 1] - plan.t_ds
-        tolerance = 0.0 if result.nominal else p.tolerance
-        same_place = np.linalg.norm(current.position - foothold.position) <= tolerance
-        if same_place and abs(current_ss - single_support) < 0.5 * self.period:
+        exact = result.nominal  # back to the plan: exactly
+        same_place = np.linalg.norm(current.position - foothold.position) <= (0.0 if exact else p.tolerance)
+        same_time = abs(current_ss - single_support) < (0.5 * self.period if exact else p.time_tolerance)
+        if same_place and same_time:
             return None
         if same_place:
             foothold = current
+        if same_time:
+            single_support = current_ss
         try:
             plan.with_step(k - 1, foothold)
         except InvalidInputError:

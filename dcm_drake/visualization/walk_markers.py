@@ -10,6 +10,9 @@ Scene, under :data:`PREFIX` (``/dcm_drake``); the paths are in :data:`PATHS`:
 
 - ``footholds/<name>``: every planned foothold (initial stance and steps), a flat
   translucent box of the plan's foot size (blue: left, red: right), static;
+- ``adjusted/<name>``: a step's foothold as online step adjustment moved it (amber,
+  shown while the current plan differs from the original by more than 1 mm; from the
+  optional input ``footstep_plan``), next to the planned one;
 - ``stance/left``, ``stance/right``: a thin green rim under a foot while it supports
   the robot (from the state machine's ``support``; optional input);
 - ``dcm_desired``: desired DCM, black sphere; ``dcm``: estimated (actual) DCM, a
@@ -43,6 +46,7 @@ PREFIX = "/dcm_drake"
 
 PATHS = {
     "footholds": f"{PREFIX}/footholds",
+    "adjusted": f"{PREFIX}/adjusted",
     "stance_left": f"{PREFIX}/stance/left",
     "stance_right": f"{PREFIX}/stance/right",
     "dcm_desired": f"{PREFIX}/dcm_desired",
@@ -59,6 +63,7 @@ COLORS = {
     "left": Rgba(0.15, 0.45, 0.95, 0.35),
     "right": Rgba(0.90, 0.20, 0.20, 0.35),
     "stance": Rgba(0.10, 0.75, 0.25, 1.0),
+    "adjusted": Rgba(1.0, 0.62, 0.0, 0.75),
     "dcm_desired": Rgba(0.0, 0.0, 0.0, 1.0),
     "dcm": Rgba(0.10, 0.35, 1.0, 1.0),
     "vrp_desired": Rgba(0.85, 0.0, 0.85, 1.0),
@@ -121,6 +126,8 @@ class WalkMarkers(LeafSystem):
         self._trail_length = int(trail_length) if trail_period is not None else 0
         self._inputs = {name: self.DeclareVectorInputPort(name, 3) for name in _VECTOR_INPUTS}
         self._support = self.DeclareAbstractInputPort("support", AbstractValue.Make(None))
+        self._current_plan = self.DeclareAbstractInputPort("footstep_plan", AbstractValue.Make(None))
+        self._adjusted_visible: dict[int, bool] = {}
         self.DeclareInitializationPublishEvent(self._on_initialize)
         self.DeclarePeriodicPublishEvent(self._period, 0.0, self._on_publish)
         # Bookkeeping of the trail and of the stance rims' visibility (a visualiser's
@@ -144,6 +151,11 @@ class WalkMarkers(LeafSystem):
             color = COLORS["left"] if f.side is Side.LEFT else COLORS["right"]
             m.SetObject(path, Box(foot.length, foot.width, FOOTHOLD_THICKNESS), color)
             m.SetTransform(path, _foothold_pose(f, 0.5 * FOOTHOLD_THICKNESS))
+        for name, f in zip(foothold_names(plan)[2:], plan.steps):
+            path = f"{PATHS['adjusted']}/{name}"
+            m.SetObject(path, Box(foot.length, foot.width, 2 * FOOTHOLD_THICKNESS), COLORS["adjusted"])
+            m.SetTransform(path, _foothold_pose(f, FOOTHOLD_THICKNESS))
+            m.SetProperty(path, "visible", False)
         for side, f in (("left", plan.initial_left), ("right", plan.initial_right)):
             path = PATHS[f"stance_{side}"]
             m.SetObject(path, Box(STANCE_RIM * foot.length, STANCE_RIM * foot.width, STANCE_THICKNESS),
@@ -180,6 +192,7 @@ class WalkMarkers(LeafSystem):
         self._trail_next = t
         self._trail_last = [None] * self._trail_length
         self._stance_visible = {"left": None, "right": None}
+        self._adjusted_visible = {}
         for i in range(self._trail_length):
             self._meshcat.SetProperty(self._trail_path(i), "visible", False, t)
         self._last_time = t
@@ -196,6 +209,10 @@ class WalkMarkers(LeafSystem):
             support = self._support.Eval(context)
             if support is not None:
                 self._show_stance(support, t)
+        if self._current_plan.HasValue(context):
+            current = self._current_plan.Eval(context)
+            if current is not None:
+                self._show_adjusted(current, t)
         if self._trail_length and t >= self._trail_next - 1e-9:
             self._add_trail_dot(p["dcm"], t)
             self._trail_next = t + self._trail_period
@@ -212,6 +229,18 @@ class WalkMarkers(LeafSystem):
             if self._stance_visible.get(side) is not contact:  # booleans animate as steps
                 m.SetProperty(path, "visible", contact, t)
                 self._stance_visible[side] = contact
+
+    def _show_adjusted(self, current: FootstepPlan, t: float) -> None:
+        m = self._meshcat
+        names = foothold_names(self._plan)[2:]
+        for i, (planned, now) in enumerate(zip(self._plan.steps, current.steps)):
+            moved = bool(np.linalg.norm(now.position - planned.position) > 1e-3)
+            path = f"{PATHS['adjusted']}/{names[i]}"
+            if moved:
+                m.SetTransform(path, _foothold_pose(now, FOOTHOLD_THICKNESS), t)
+            if self._adjusted_visible.get(i, False) is not moved:
+                m.SetProperty(path, "visible", moved, t)
+                self._adjusted_visible[i] = moved
 
     def _add_trail_dot(self, dcm: np.ndarray, t: float) -> None:
         m = self._meshcat
@@ -246,6 +275,9 @@ def add_walk_markers(builder, meshcat: Meshcat, walk_systems: dict, plan: Footst
     sm = walk_systems.get("state_machine")
     if sm is not None:
         builder.Connect(sm.GetOutputPort("support"), markers.GetInputPort("support"))
+    source = walk_systems.get("source")
+    if source is not None:  # online step adjustment: show the adjusted footholds
+        builder.Connect(source.GetOutputPort("footstep_plan"), markers.GetInputPort("footstep_plan"))
     return markers
 
 
