@@ -24,8 +24,8 @@ def add_sweep_parser(sub) -> None:
             "parameters drawn from its seed, success rates per parameter bin.\n\n"
             "  pushes       one push per run on a straight flat walk: impulse uniform in bins, horizontal\n"
             "               direction uniform (8 sectors), start time uniform over single supports;\n"
-            "               humanoid (0-40 N s on the torso, 0.1 s) or the PIP with and without step\n"
-            "               adjustment (0-320 N s as a velocity change)\n"
+            "               humanoid (0-40 N s on the torso, 0.1 s) or the PIP (0-320 N s as a velocity\n"
+            "               change), each with and without step adjustment\n"
             "  model-error  mass estimate error d_m in [-0.3, 0.3], CoM offset up to 3 cm, force lag k_f\n"
             "               around k_f,crit,stab (46): the reduced model's measured and closed-form\n"
             "               stability, or the humanoid (k_f / k_f,crit,stab in [0.5, 20]) walking 3\n"
@@ -37,8 +37,8 @@ def add_sweep_parser(sub) -> None:
     g.add_argument("--model", choices=("humanoid", "pip", "reduced"), default="humanoid",
                    help="pushes: humanoid or pip; model-error: humanoid or reduced (default humanoid)")
     g.add_argument("--step-adjustment", choices=("on", "off", "both"), default=None,
-                   help="--model pip only: with step adjustment, without, or both (default both: the same seeds "
-                   "for both)")
+                   help="pushes only (humanoid or pip): with step adjustment, without, or both (default both: "
+                   "the same seeds for both)")
     g.add_argument("--runs", type=int, metavar="N",
                    help=f"runs per variant, 1 to {SWEEP_RUNS_MAX} (default {SWEEP_DEFAULT_RUNS['pushes']} for pushes, "
                    f"{SWEEP_DEFAULT_RUNS['model-error']} for model-error)")
@@ -83,8 +83,8 @@ def cmd_sweep(args) -> int:
     if args.model not in allowed:
         raise InvalidInputError("--model", f"must be one of {', '.join(allowed)} for the {args.sweep} sweep",
                                 args.model)
-    if args.step_adjustment is not None and args.model != "pip":
-        raise InvalidInputError("--step-adjustment", "is only for --model pip", args.step_adjustment)
+    if args.step_adjustment is not None and args.sweep != "pushes":
+        raise InvalidInputError("--step-adjustment", "is only for the pushes sweep", args.step_adjustment)
     runs = SWEEP_DEFAULT_RUNS[args.sweep] if args.runs is None else args.runs
     if not 1 <= runs <= SWEEP_RUNS_MAX:
         raise InvalidInputError("--runs", f"must be an integer in [1, {SWEEP_RUNS_MAX}]", runs)

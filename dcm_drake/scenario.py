@@ -65,6 +65,7 @@ variant)::
       solver: daqp                # daqp | osqp | clarabel | proxqp
       toe_off: false
       toe_off_knee_threshold: 0.35
+      step_adjustment: true       # push recovery: move the next foothold / touchdown time online
     gains: {...}                  # every field of TaskGains (dcm_drake.core.force_mapping), > 0
     weights: {...}                # every field of QpWeights, >= 0
     perturbations:

@@ -168,9 +168,12 @@ Timing = _mirror(FootstepPlan, "Timing", "Step timing: ``t_step`` [s] (each step
                  first=(("t_step", float, field(default=0.8)),))
 
 
+# step_adjustment: on by default in scenarios (a push should not topple the robot; without
+# one the walk is the same tick for tick); the library's WalkSettings leaves it off.
 Controller = _mirror(WalkSettings, "Controller", "The controller part of the walk settings", names=(
     "generator", "k_xi", "delta_z_vrp", "g", "n_preview", "control_period", "start_time", "swing_clearance",
-    "swing_travel", "solver", "toe_off", "toe_off_knee_threshold"))
+    "swing_travel", "solver", "toe_off", "toe_off_knee_threshold"),
+    first=(("step_adjustment", bool, field(default=True)),))
 
 
 @dataclass

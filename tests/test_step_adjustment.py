@@ -244,3 +244,44 @@ def test_timing_adjustment_moves_the_contact_switch():
     s = sm.get_walking_state(sm.GetMyContextFromRoot(ctx))
     assert s.phase is Phase.DOUBLE_SUPPORT and s.phase_start == pytest.approx(0.45, abs=1.5e-3)
     np.testing.assert_allclose(s.right.position, moved.position)
+
+
+# ---- on the humanoid ---------------------------------------------------------------------------
+@pytest.mark.slow
+def test_without_a_push_the_adjusting_walk_is_the_plain_walk():
+    """Nothing to adjust: the walk with the adjuster is the walk without it, tick for tick."""
+    from dcm_drake.builders.humanoid_walk import WalkSettings
+    from dcm_drake.experiments.walk import run_walk
+
+    plan = straight_walk(3, 0.3, 0.19, t_step=0.8, t_ds=0.2)
+    plain = run_walk(plan, WalkSettings(generator="cds"), progress=False)
+    adjusting = run_walk(plan, WalkSettings(generator="cds", step_adjustment=True), progress=False)
+    assert adjusting.summary["steps_adjusted"] == 0 and adjusting.summary["max_foothold_adjustment"] == 0.0
+    for name in ("state", "dcm", "dcm_desired", "foot_forces"):
+        np.testing.assert_allclose(adjusting.logs[name][1], plain.logs[name][1], rtol=0, atol=1e-9, err_msg=name)
+    assert adjusting.summary["min_foot_distance"] > 0.05  # side by side: 0.19 - 0.10 m apart
+
+
+@pytest.mark.slow
+def test_a_lateral_push_that_topples_the_plain_walk_is_recovered_by_stepping():
+    """25 N s to the left in the middle of a single support (10 x 0.3 m, [0, 250, 0] N for
+    0.1 s at 3.95 s): without step adjustment the robot falls; with it, it walks on, the
+    footholds come back to the plan and it stops where planned."""
+    from dcm_drake.builders.humanoid_walk import WalkSettings
+    from dcm_drake.experiments.walk import run_walk, touchdowns
+    from dcm_drake.systems.pushes import Push
+
+    plan = straight_walk(10, 0.3, 0.19, t_step=0.8, t_ds=0.2, t_initial_transfer=0.8)
+    push = (Push(3.95, 0.1, (0.0, 250.0, 0.0)),)
+    plain = run_walk(plan, WalkSettings(generator="cds"), pushes=push, progress=False)
+    assert plain.summary["fell"]
+    r = run_walk(plan, WalkSettings(generator="cds", step_adjustment=True), pushes=push, progress=False)
+    s = r.summary
+    assert not s["fell"] and s["steps_completed"] == 10 and s["qp_failures"] == 0
+    assert s["steps_adjusted"] >= 1 and s["max_foothold_adjustment"] > 0.05
+    assert s["min_foot_distance"] > 0.0 and s["final_position_error"] < 0.05
+    # The plan the walk ended with: the last steps are the original ones again.
+    t, a = r.logs["step_adjustment"]
+    adjusted = sorted({int(k) for k, moved in zip(a[:, 0], np.linalg.norm(a[:, 1:4], axis=1)) if moved > 0.02})
+    assert adjusted and max(adjusted) <= adjusted[0] + 2  # back within 2 cm of the plan within 3 steps
+    assert len(touchdowns(r.logs)) == 10

@@ -218,7 +218,7 @@ def test_humanoid_push_runs_the_same_through_monte_carlo_simulation():
 @pytest.mark.parametrize("argv, option", [
     (["pushes", "--model", "reduced"], "--model"),
     (["model-error", "--model", "pip"], "--model"),
-    (["pushes", "--step-adjustment", "on"], "--step-adjustment"),
+    (["model-error", "--step-adjustment", "on"], "--step-adjustment"),
     (["pushes", "--runs", "0"], "--runs"),
     (["pushes", "--runs", "100001"], "--runs"),
     (["pushes", "--jobs", "0"], "--jobs"),
@@ -261,7 +261,7 @@ def _check_push_sweep(sweep, label, runs):
 def test_humanoid_push_sweep_200(tmp_path):
     """200 pushes on the humanoid (about 15 CPU-minutes: two processes, so that it also uses
     a core the rest of the suite leaves idle)."""
-    sweep = sweeps.run_sweep("pushes", "humanoid", 200, 0, backend="drake", jobs=2)
+    sweep = sweeps.run_sweep("pushes", "humanoid", 200, 0, backend="drake", jobs=2, step_adjustment="off")
     sweeps.write_sweep(sweep, tmp_path)
     v, rate = _check_push_sweep(sweep, "humanoid", 200)
     assert rate[0] == 1.0 and rate[1] >= 0.9  # below 10 N s the walk always recovers

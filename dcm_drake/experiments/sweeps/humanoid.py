@@ -149,7 +149,9 @@ def _humanoid_outcome(walk, context, monitor: _WalkMonitor, wall: float) -> dict
     return {"fell": monitor.fall.time is not None, "fall_time": monitor.fall.time, "fall_cause": monitor.fall.cause,
             "end": monitor.reason, "dcm_error_end": monitor.error, "dcm_error_end_vector": monitor.error_vector,
             "dcm_error_max": monitor.error_max, "steps_completed": summary["steps_completed"],
-            "qp_failures": summary["qp_failures"], "t_end": context.get_time()}
+            "qp_failures": summary["qp_failures"], "t_end": context.get_time(),
+            "steps_adjusted": summary["steps_adjusted"], "max_foothold_adjustment": summary["max_foothold_adjustment"],
+            "min_foot_distance": summary["min_foot_distance"]}
 
 
 @dataclass(frozen=True)
@@ -167,6 +169,13 @@ class HumanoidPushSweep(_HumanoidWalkFields):
     why the DCM criteria end the runs early); no recovering run exceeded 0.14 m.
     Cost: a run simulates about 1.5 s (about 4.4 s CPU here); the single support of step
     2 would add 0.8 s simulated per run.
+
+    ``step_adjustment``: the walk adjusts its steps online
+    (:class:`~dcm_drake.systems.humanoid_step_adjuster.HumanoidStepAdjuster`). Its DCM
+    reference is then re-previewed from the adjusted steps, so the DCM error is small soon
+    after an adjustment whatever follows: such runs never end early as "settled" but are
+    observed the whole ``observe`` (success: no fall, no divergence, the DCM error within
+    ``recovery_tolerance`` at the end).
     """
 
     push_steps: tuple[int, ...] = (1,)
@@ -179,10 +188,17 @@ class HumanoidPushSweep(_HumanoidWalkFields):
     settle_tolerance: float = 0.02
     recovery_tolerance: float = 0.06
     divergence: float = 0.2
+    step_adjustment: bool = False
 
     kind = "pushes"
     model = "humanoid"
-    label = "humanoid"
+
+    @property
+    def label(self) -> str:
+        return "humanoid_with_step_adjustment" if self.step_adjustment else "humanoid"
+
+    def settings(self, **changes):
+        return super().settings(step_adjustment=self.step_adjustment, **changes)
 
     def __post_init__(self):
         cls = type(self).__name__
@@ -218,7 +234,7 @@ class HumanoidPushSweep(_HumanoidWalkFields):
         t_end_push = params["time_s"] + self.push_duration
         monitor = _WalkMonitor(walk, t_watch=t_end_push, t_stop=t_end_push + self.observe,
                                divergence=self.divergence, settle=self.settle_tolerance,
-                               min_observe=self.min_observe)
+                               min_observe=math.inf if self.step_adjustment else self.min_observe)
         simulator.set_monitor(monitor)
 
         def finish(context) -> dict:

@@ -34,9 +34,11 @@ def sweep_scenarios(kind: str, model: str, step_adjustment: str = "both", **fiel
     if step_adjustment not in STEP_ADJUSTMENT_CHOICES:
         raise InvalidInputError("step_adjustment", f"must be one of {', '.join(STEP_ADJUSTMENT_CHOICES)}",
                                 step_adjustment)
+    flags = {"on": [True], "off": [False], "both": [True, False]}[step_adjustment]
     if kind == "pushes" and model == "pip":
-        flags = {"on": [True], "off": [False], "both": [True, False]}[step_adjustment]
         return [PipPushSweep(step_adjustment=f, **fields) for f in flags]
+    if kind == "pushes" and model == "humanoid":
+        return [HumanoidPushSweep(step_adjustment=f, **fields) for f in flags]
     if (kind, model) == ("model-error", "humanoid"):
         return [HumanoidModelErrorSweep(**fields), HumanoidStandingModelErrorSweep(**fields)]
     cls = {("pushes", "humanoid"): HumanoidPushSweep, ("model-error", "reduced"): ReducedModelErrorSweep}[(kind, model)]
