@@ -285,3 +285,30 @@ def test_a_lateral_push_that_topples_the_plain_walk_is_recovered_by_stepping():
     adjusted = sorted({int(k) for k, moved in zip(a[:, 0], np.linalg.norm(a[:, 1:4], axis=1)) if moved > 0.02})
     assert adjusted and max(adjusted) <= adjusted[0] + 2  # back within 2 cm of the plan within 3 steps
     assert len(touchdowns(r.logs)) == 10
+
+
+def test_recordings_show_adjusted_footholds_next_to_the_planned_ones():
+    """The markers draw a step the current plan moved (amber box at its new place) and
+    hide it while the step is as planned."""
+    from pydrake.common.value import AbstractValue
+    from pydrake.geometry import Meshcat
+    from pydrake.systems.primitives import ConstantValueSource, ConstantVectorSource
+
+    from dcm_drake.visualization.walk_markers import COLORS, PATHS, WalkMarkers, foothold_names
+
+    plan = straight_walk(3, 0.3, 0.19)
+    moved = plan.with_step(1, Foothold(plan.steps[1].position + [0.05, 0.12, 0.0], 0.0, plan.steps[1].side))
+    meshcat = Meshcat()
+    builder = DiagramBuilder()
+    markers = builder.AddSystem(WalkMarkers(meshcat, plan, 0.8, trail_period=None))
+    for name in ("dcm_desired", "dcm", "vrp_desired", "ecmp_command", "ecmp_desired"):
+        builder.Connect(builder.AddSystem(ConstantVectorSource([0.0, 0.0, 0.8])).get_output_port(),
+                        markers.GetInputPort(name))
+    plan_source = builder.AddSystem(ConstantValueSource(AbstractValue.Make(moved)))
+    builder.Connect(plan_source.get_output_port(), markers.GetInputPort("footstep_plan"))
+    Simulator(builder.Build()).AdvanceTo(0.1)
+    names = foothold_names(plan)[2:]
+    assert all(meshcat.HasPath(f"{PATHS['adjusted']}/{n}") for n in names)
+    shown = {i for i, visible in markers._adjusted_visible.items() if visible}
+    assert shown == {1}  # only the moved step
+    assert COLORS["adjusted"] != COLORS["left"] and COLORS["adjusted"] != COLORS["right"]
