@@ -18,7 +18,10 @@ forward = +x, left = +y, ...), the start time uniform over the single supports o
   A run ends at a fall (the walk's fall monitor), when the DCM error exceeds
   ``divergence`` (diverged), when it is back below ``settle_tolerance`` at least
   ``min_observe`` after the push, or ``observe`` after the push; success: the DCM error
-  is then within ``recovery_tolerance`` of its reference.
+  is then within ``recovery_tolerance`` of its reference. With ``step_adjustment`` the
+  walk steps to recover (:mod:`dcm_drake.core.step_adjustment`); its reference follows
+  the adjusted steps, so those runs are never ended early as settled but observed the
+  whole window.
 - :class:`PipPushSweep`: the prismatic inverted pendulum of Section VIII-A with or
   without step adjustment, the push a velocity change (impulse / mass) through
   :func:`dcm_drake.experiments.pip.run_pip_scenario`; success: it did not fall (the
