@@ -1,7 +1,7 @@
 """A Meshcat recording of a PIP walk (Section VIII-A, Fig. 15) as a self-contained HTML page.
 
 Meshcat records ``SetTransform`` and ``SetProperty`` but not ``SetObject`` / ``SetLine``
-(see ``/work/shared/notes``): every object is created once and then animated through
+(Drake 1.51): every object is created once and then animated through
 transforms, ``scale`` and ``visible``. Legs are thin cylinders of unit length scaled
 along their axis; arrows are a scaled shaft plus a cone head. The recording is made
 after the simulation from its logs (no visualizer in the loop, so the run's timing is
