@@ -135,10 +135,8 @@ def run_walk(plan: FootstepPlan, settings: WalkSettings = WalkSettings(), *, rob
     advance(simulator, t_end, show=progress, checks=(monitor,), check_period=FALL_CHECK_PERIOD)
     wall = time.perf_counter() - wall0
     if record is not None:
-        meshcat.StopRecording()
-        meshcat.PublishRecording()
-        Path(record).parent.mkdir(parents=True, exist_ok=True)
-        Path(record).write_text(meshcat.StaticHtml())
+        from dcm_drake.visualization.recording import save_recording
+        save_recording(meshcat, record)
     logs = walk.logs(root)
     summary = summarize(walk, logs, wall_time=wall, fall_time=monitor.time)
     summary["fall_time"] = monitor.time

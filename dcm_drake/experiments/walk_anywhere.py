@@ -177,12 +177,8 @@ def run_steering(*, duration: float | None = 15.0, meshcat=None, script=(), sett
         print()
     wall = time.perf_counter() - wall0
     if record is not None:
-        from pathlib import Path
-
-        meshcat.StopRecording()
-        meshcat.PublishRecording()
-        Path(record).parent.mkdir(parents=True, exist_ok=True)
-        Path(record).write_text(meshcat.StaticHtml())
+        from dcm_drake.visualization.recording import save_recording
+        save_recording(meshcat, record)
     final = steering.get_plan(steering.GetMyContextFromRoot(root))
     walked = dataclasses.replace(walk, plan=final if final is not None else plan)
     logs = walk.logs(root)

@@ -166,11 +166,9 @@ def record_pip_html(run, path: str | Path | None, *, fps: float = 30.0, meshcat=
             dv = np.asarray(p.delta_velocity)
             arrow_pose(f"/disturbance/push_{j}", com, PUSH_ARROW_LENGTH * dv / max(np.linalg.norm(dv), 1e-12), t,
                        p.time <= t < p.time + PUSH_SHOWN_FOR)
-    meshcat.StopRecording()
-    meshcat.PublishRecording()
     if path is None:
+        meshcat.StopRecording()
+        meshcat.PublishRecording()
         return None
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(meshcat.StaticHtml())
-    return path
+    from dcm_drake.visualization.recording import save_recording
+    return save_recording(meshcat, path)
