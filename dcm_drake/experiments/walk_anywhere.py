@@ -109,7 +109,9 @@ def run_steering(*, duration: float | None = 15.0, meshcat=None, script=(), sett
     called as ``on_poll(t)`` between chunks of ``poll`` s (default: the fall check's period,
     :data:`~dcm_drake.experiments.walk.FALL_CHECK_PERIOD`). Returns a
     :class:`~dcm_drake.experiments.walk.WalkResult` whose summary (of the plan as it was
-    finally extended) adds ``steered_steps``, ``stopped_by`` and ``commands``.
+    finally extended) adds ``steered_steps``, ``stopped_by`` and ``commands``. A steered walk
+    runs without step adjustment (``settings.step_adjustment`` is ignored): the steering
+    source re-plans the steps itself and takes no adjustment requests.
     """
     import dataclasses
     import time
@@ -125,6 +127,8 @@ def run_steering(*, duration: float | None = 15.0, meshcat=None, script=(), sett
     from dcm_drake.systems.steering import SLIDERS, STOP_BUTTON, steering_diagram
 
     settings = WalkSettings() if settings is None else settings
+    if settings.step_adjustment:  # the steering source re-plans itself (see the docstring)
+        settings = dataclasses.replace(settings, step_adjustment=False)
     options = SteeringOptions() if options is None else options
     if duration is not None and not (math.isfinite(duration) and duration > 0):
         raise InvalidInputError("duration", "must be a finite number > 0 s (or none: until stopped)", duration)
