@@ -220,3 +220,16 @@ def test_backends_give_the_same_torques_and_forces_on_walk_states():
         assert np.all(rho >= mats.lb - 1e-9) and np.all(rho <= mats.ub + 1e-6)
         assert np.all(np.abs(tau) <= mats.tau_upper + 1e-6)
     assert {Phase.STANCE, Phase.INITIAL_TRANSFER, Phase.SINGLE_SUPPORT, Phase.DOUBLE_SUPPORT} <= phases
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_load_share_is_the_clamped_projection_onto_the_anchor_segment(seed):
+    """load_share against a second derivation: the parameter s of the point of the
+    (horizontal) segment closest to the eCMP, by least squares, clamped to [0, 1]."""
+    from dcm_drake.core.contact_wrenches import load_share
+
+    rng = np.random.default_rng(seed)
+    a, b, e = rng.normal(size=(3, 3))
+    s, *_ = np.linalg.lstsq((b - a)[:2, None], (e - a)[:2], rcond=None)
+    assert load_share(e, a, b) == pytest.approx(float(np.clip(s[0], 0.0, 1.0)), abs=1e-12)
+    assert load_share(e, a, a) == 0.5  # coincident anchors: an even split

@@ -72,9 +72,9 @@ def load_share(ecmp, anchor_from, anchor_to) -> float:
     In a double support the anchors are the rear foot's toe eCMP and the front foot's
     heel eCMP (Fig. 7): the continuous eCMP of the CDS and HT generators then moves the
     load continuously from 0 to 1; the discontinuous generator's jumps."""
-    a = np.asarray(anchor_from, dtype=float)[:2]
-    d = np.asarray(anchor_to, dtype=float)[:2] - a
-    n2 = float(d @ d)
+    ax, ay = float(anchor_from[0]), float(anchor_from[1])
+    dx, dy = float(anchor_to[0]) - ax, float(anchor_to[1]) - ay
+    n2 = dx * dx + dy * dy
     if n2 < 1e-12:
         return 0.5
-    return float(min(1.0, max(0.0, (np.asarray(ecmp, dtype=float)[:2] - a) @ d / n2)))
+    return min(1.0, max(0.0, ((float(ecmp[0]) - ax) * dx + (float(ecmp[1]) - ay) * dy) / n2))

@@ -165,15 +165,18 @@ def rotation_error(R_desired: np.ndarray, R: np.ndarray) -> np.ndarray:
     Accurate over the whole range: near 0 from the skew part, near pi (where the skew
     part vanishes) from the symmetric part, whose largest column is the axis."""
     E = R_desired @ R.T
-    w = np.array([E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1]])
-    c = max(-1.0, min(1.0, 0.5 * (E[0, 0] + E[1, 1] + E[2, 2] - 1.0)))
-    s = 0.5 * math.sqrt(w @ w)  # sin(angle) >= 0
+    (e00, e01, e02), (e10, e11, e12), (e20, e21, e22) = E.tolist()
+    wx, wy, wz = e21 - e12, e02 - e20, e10 - e01
+    c = max(-1.0, min(1.0, 0.5 * (e00 + e11 + e22 - 1.0)))
+    s = 0.5 * math.sqrt(wx * wx + wy * wy + wz * wz)  # sin(angle) >= 0
     angle = math.atan2(s, c)
     if angle < 1e-6:
-        return 0.5 * w  # angle * axis = w / (2 sinc): first order
+        return np.array([0.5 * wx, 0.5 * wy, 0.5 * wz])  # angle * axis = w / (2 sinc): first order
     if angle < math.pi - 1e-3:
-        return w * (angle / (2.0 * s))
+        k = angle / (2.0 * s)
+        return np.array([k * wx, k * wy, k * wz])
     # Near pi: E + E^T = 2 cos I + 2 (1 - cos) a a^T.
+    w = np.array([wx, wy, wz])
     S = 0.5 * (E + E.T) - c * np.eye(3)
     k = int(np.argmax(np.diag(S)))
     axis = S[:, k] / math.sqrt(max(S[k, k], 1e-300))
@@ -185,8 +188,10 @@ def rotation_error(R_desired: np.ndarray, R: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True)
 class QpLayout:
-    """Sizes and slices of the decision vector ``[v_dot, rho]`` for one contact set: only
-    the feet in contact (``contact_feet``, indices into the feet) carry force variables."""
+    """Sizes and slices of the decision vector ``[rho, v_dot]`` for one contact set: only
+    the feet in contact (``contact_feet``, indices into the feet) carry force variables.
+    The bounded force magnitudes come first (active-set solvers such as DAQP take simple
+    bounds on the leading variables)."""
 
     nv: int
     nu: int
@@ -203,13 +208,13 @@ class QpLayout:
 
     @property
     def vdot(self) -> slice:
-        return slice(0, self.nv)
+        return slice(self.n_rho, self.n)
 
     def rho(self, foot: int | None = None) -> slice:
         """The force variables of ``foot`` (which must be in contact), or all of them."""
-        start = self.nv
         if foot is None:
-            return slice(start, self.n)
+            return slice(0, self.n_rho)
+        start = 0
         for i in self.contact_feet:
             if i == foot:
                 return slice(start, start + self.rho_per_foot[i])
@@ -276,120 +281,183 @@ class QpLimits:
                                     nv - nu)
 
 
+def _as_slice(indices: np.ndarray):
+    """``indices`` as a slice if they are consecutive (a view instead of a copy), else as they are."""
+    idx = np.asarray(indices)
+    if len(idx) and np.array_equal(idx, np.arange(idx[0], idx[0] + len(idx))):
+        return slice(int(idx[0]), int(idx[0]) + len(idx))
+    return idx
+
+
 @dataclass(frozen=True)
 class QpTemplate:
     """The parts of the QP that do not change from tick to tick, for one layout
-    (:func:`make_template`)."""
+    (:func:`make_template`): the row split of the equations of motion, the force bounds,
+    the regularization and posture weights (a diagonal of the Hessian), and the rows of
+    the stacked least-squares tasks with their constant weights."""
 
-    actuated_v: np.ndarray
-    unactuated_v: np.ndarray
+    actuated_v: np.ndarray | slice
+    unactuated_v: np.ndarray | slice
     lb: np.ndarray  # rho bounds
     ub: np.ndarray
     H: np.ndarray  # regularization and posture weights on the diagonal
     posture_weights: np.ndarray
+    posture_columns: np.ndarray  # columns of the posture joints' accelerations in x
+    n_eq: int
+    # Stacked least-squares rows: sqrt(2 w) of every row and where each task's rows start.
+    ls_scale: np.ndarray
+    row_force: int  # 3 force rows, 3 moment rows (about the CoM), then 1 load-share row if two feet
+    row_load_share: int | None
+    row_swing: int | None  # 3 angular, 3 linear
+    row_orientation: int  # 3 per orientation task (weights per tick)
+    row_tau: int | None  # nu rows
 
 
-def make_template(layout: QpLayout, limits: QpLimits, weights: QpWeights) -> QpTemplate:
-    """The row split of the equations of motion, the force bounds, and the regularization
-    and posture weights (a diagonal of the Hessian) of ``layout``."""
+def make_template(layout: QpLayout, limits: QpLimits, weights: QpWeights, n_orientation_tasks: int = 2) -> QpTemplate:
+    """The constant parts of the QP of ``layout`` (see :class:`QpTemplate`)."""
     limits.check()
-    nv = layout.nv
-    lb = np.zeros(layout.n_rho)
-    ub = np.full(layout.n_rho, limits.rho_max)
-    diag = np.concatenate([np.full(nv, weights.vdot), np.full(layout.n_rho, weights.rho)])
+    nv, nr = layout.nv, layout.n_rho
+    lb = np.zeros(nr)
+    ub = np.full(nr, limits.rho_max)
+    diag = np.concatenate([np.full(nr, weights.rho), np.full(nv, weights.vdot)])
     w_post = np.where(limits.posture_is_leg, weights.posture_legs, weights.posture)
-    diag[limits.posture_v_indices] += w_post
+    posture_columns = nr + np.asarray(limits.posture_v_indices)
+    diag[posture_columns] += w_post
+    n_contact = len(layout.contact_feet)
+    scale = []
+    row_force = row_ls = row_swing = row_tau = None
+    if n_contact:
+        row_force = 0
+        scale += [weights.force_external] * 3 + [weights.angular_momentum_rate] * 3
+        if n_contact == 2:
+            row_ls = len(scale)
+            scale.append(weights.load_share)
+    if n_contact < len(layout.rho_per_foot):
+        row_swing = len(scale)
+        scale += [weights.swing_angular] * 3 + [weights.swing_linear] * 3
+    row_orientation = len(scale)
+    scale += [0.0] * (3 * n_orientation_tasks)  # set per tick from the task's weight
+    if weights.tau > 0.0:
+        row_tau = len(scale)
+        scale += [weights.tau] * layout.nu
     for a in (lb, ub):
         a.flags.writeable = False
-    return QpTemplate(limits.actuated_v, limits.unactuated_v, lb, ub, np.diag(2.0 * diag), w_post)
+    n_eq = len(limits.unactuated_v) + 6 * n_contact
+    return QpTemplate(_as_slice(limits.actuated_v), _as_slice(limits.unactuated_v), lb, ub, np.diag(2.0 * diag),
+                      w_post, posture_columns, n_eq, np.sqrt(2.0 * np.asarray(scale)), row_force, row_ls, row_swing,
+                      row_orientation, row_tau)
 
 
 def assemble(data: QpInput, layout: QpLayout, limits: QpLimits, weights: QpWeights,
              gains: TaskGains, template: QpTemplate | None = None) -> QpMatrices:
     """The QP of eq. (53) for one tick (``layout`` matches the feet in contact);
-    ``template``: :func:`make_template` of the same layout, limits and weights, if known."""
-    nv, n = layout.nv, layout.n
-    tpl = make_template(layout, limits, weights) if template is None else template
-    n_contact = len(layout.contact_feet)
-    # [M, -G]: the equations of motion's map from x to the generalized forces of the
-    # actuators (G = sum_f J_f^T Q_f: the contact forces in generalized coordinates).
+    ``template``: :func:`make_template` of the same layout, limits and weights, if known.
+
+    Every least-squares task is one block of rows of one matrix ``L`` (scaled by
+    ``sqrt(2 w)``), so the Hessian is ``H_0 + L^T L`` and the gradient ``-L^T b``."""
+    nv, nr, n = layout.nv, layout.n_rho, layout.n
+    if template is None or len(template.ls_scale) != _ls_rows(template, layout, data):
+        template = make_template(layout, limits, weights, len(data.orientation_tasks))
+    tpl = template
+    u, a = tpl.unactuated_v, tpl.actuated_v
+    # D = [-G, M]: the equations of motion's map from x to generalized forces
+    # (G = sum_f J_f^T Q_f: the contact forces in generalized coordinates).
     D = np.empty((nv, n))
-    D[:, :nv] = data.M
-    A_contact = np.zeros((6 * n_contact, n))
-    b_contact = np.empty(6 * n_contact)
+    D[:, nr:] = data.M
+    n_u = tpl.n_eq - 6 * len(layout.contact_feet)
+    A_eq = np.zeros((tpl.n_eq, n))
+    b_eq = np.empty(tpl.n_eq)
+    L = np.zeros((len(tpl.ls_scale), n))
+    b = np.zeros(len(tpl.ls_scale))
     lb, ub = tpl.lb, tpl.ub
-    H = tpl.H.copy()
-    g = np.zeros(n)
-    force_rows, moment_rows, normal_rows = {}, [], []
-    for row, i in enumerate(layout.contact_feet):
+    force_rows = {}
+    r0 = tpl.row_force
+    for k, i in enumerate(layout.contact_feet):
         foot = data.feet[i]
         sl = layout.rho(i)
-        rows = slice(6 * row, 6 * row + 6)
+        rows = slice(n_u + 6 * k, n_u + 6 * k + 6)
         if foot.toe_off:
             torque_W, force_W, toe_columns = _toe_off_basis(foot)
             ub = ub.copy()
-            ub[sl.start - nv + np.flatnonzero(~toe_columns)] = 0.0  # heel unloaded
-            A_contact[rows, :nv], b_contact[rows] = _toe_contact_rows(foot, gains.contact_kd)
-            D[:, sl] = -(foot.J.T @ np.vstack([torque_W, force_W]))
+            ub[sl.start + np.flatnonzero(~toe_columns)] = 0.0  # heel unloaded
+            A_eq[rows, nr:], b_eq[rows] = _toe_contact_rows(foot, gains.contact_kd)
+            np.matmul(foot.J.T, np.vstack([torque_W, force_W]), out=D[:, sl])
         else:
-            W = (foot.rotation @ foot.wrench_basis.reshape(2, 3, -1)).reshape(6, -1)  # world frame
+            R, Q = foot.rotation, foot.wrench_basis  # Q in the sole frame: to the world frame
+            W = np.empty(Q.shape)
+            np.matmul(R, Q[:3], out=W[:3])
+            np.matmul(R, Q[3:], out=W[3:])
             torque_W, force_W = W[:3], W[3:]
-            A_contact[rows, :nv] = foot.J
-            b_contact[rows] = -foot.Jdot_v - gains.contact_kd * foot.velocity
+            A_eq[rows, nr:] = foot.J
+            np.multiply(foot.velocity, -gains.contact_kd, out=b_eq[rows])
+            b_eq[rows] -= foot.Jdot_v
             np.matmul(foot.J.T, W, out=D[:, sl])
-            np.negative(D[:, sl], out=D[:, sl])
         force_rows[i] = force_W
-        r = foot.position - data.com
-        moment = torque_W.copy()  # + r x f, about the CoM
-        moment[0] += r[1] * force_W[2] - r[2] * force_W[1]
-        moment[1] += r[2] * force_W[0] - r[0] * force_W[2]
-        moment[2] += r[0] * force_W[1] - r[1] * force_W[0]
-        moment_rows.append(moment)
-        normal_rows.append(force_W[2])  # vertical component
-    u, a = tpl.unactuated_v, tpl.actuated_v
-    A_eq = np.concatenate([D[u], A_contact])
-    b_eq = np.concatenate([-data.bias[u], b_contact])
+        # Eq. (54), the sum of the contact forces against F_ext,d of (34), and the
+        # centroidal angular momentum rate: the contact moments about the CoM,
+        # torque + r x force with r from the CoM to the sole.
+        L[r0:r0 + 3, sl] = force_W
+        x, y, z = (foot.position - data.com).tolist()
+        mom = L[r0 + 3:r0 + 6, sl]
+        np.matmul(np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]]), force_W, out=mom)
+        mom += torque_W
+    np.negative(D[:, :nr], out=D[:, :nr])
+    A_eq[:n_u] = D[u]
+    b_eq[:n_u] = data.bias[u]
+    np.negative(b_eq[:n_u], out=b_eq[:n_u])
     T, t0 = D[a], data.bias[a]
-    # Force-level tasks on rho, stacked: eq. (54) (the sum of the contact forces against
-    # F_ext,d of (34)), the centroidal angular momentum damping through the contact
-    # moments about the CoM, the load share between two supporting feet.
-    if n_contact:
-        blocks = [np.hstack(list(force_rows.values())), np.hstack(moment_rows)]
-        targets = [data.force_external_desired, -gains.angular_momentum_kd * data.angular_momentum]
-        w = [weights.force_external] * 3 + [weights.angular_momentum_rate] * 3
-        if data.load_share is not None and n_contact == 2:
-            s = [data.load_share[i] for i in layout.contact_feet]
-            blocks.append(np.hstack([s[1] * normal_rows[0], -s[0] * normal_rows[1]])[None, :])
-            targets.append(np.zeros(1))
-            w.append(weights.load_share)
-        _add_ls(H, g, layout.rho(), np.vstack(blocks), np.concatenate(targets), np.array(w))
-    # Acceleration-level tasks on v_dot, stacked: swing foot, pelvis and torso orientation.
-    blocks, targets, w = [], [], []
-    if data.swing is not None:
+    if r0 is not None:
+        b[r0:r0 + 3] = data.force_external_desired
+        np.multiply(data.angular_momentum, -gains.angular_momentum_kd, out=b[r0 + 3:r0 + 6])
+        if tpl.row_load_share is not None and data.load_share is not None:
+            # (1 - s) f_z,A - s f_z,B = s_B f_z,A - s_A f_z,B with the feet's shares s_A + s_B = 1.
+            (iA, iB), s = layout.contact_feet, data.load_share
+            row = L[tpl.row_load_share]
+            row[layout.rho(iA)] = force_rows[iA][2] * s[iB]
+            row[layout.rho(iB)] = force_rows[iB][2] * -s[iA]
+    # Acceleration-level tasks on v_dot: swing foot, pelvis and torso orientation.
+    if data.swing is not None and tpl.row_swing is not None:
         sw = data.swing
         foot = data.feet[sw.foot]
-        alpha = (sw.angular_acceleration + gains.swing_rot_kp * rotation_error(sw.rotation, foot.rotation)
-                 + gains.swing_rot_kd * (sw.angular_velocity - foot.velocity[:3]))
-        acc = (sw.acceleration + gains.swing_kp * (sw.position - foot.position)
-               + gains.swing_kd * (sw.velocity - foot.velocity[3:]))
-        blocks.append(foot.J)
-        targets += [alpha - foot.Jdot_v[:3], acc - foot.Jdot_v[3:]]
-        w += [weights.swing_angular] * 3 + [weights.swing_linear] * 3
+        r = tpl.row_swing
+        L[r:r + 6, nr:] = foot.J
+        b[r:r + 3] = (sw.angular_acceleration + gains.swing_rot_kp * rotation_error(sw.rotation, foot.rotation)
+                      + gains.swing_rot_kd * (sw.angular_velocity - foot.velocity[:3]))
+        b[r + 3:r + 6] = (sw.acceleration + gains.swing_kp * (sw.position - foot.position)
+                          + gains.swing_kd * (sw.velocity - foot.velocity[3:]))
+        b[r:r + 6] -= foot.Jdot_v
+    scale = tpl.ls_scale
+    r = tpl.row_orientation
+    if data.orientation_tasks:
+        scale = scale.copy()
     for task, weight, kp, kd in data.orientation_tasks:
-        alpha = kp * rotation_error(task.rotation_desired, task.rotation) - kd * task.angular_velocity
-        blocks.append(task.J)
-        targets.append(alpha - task.Jdot_v)
-        w += [weight] * 3
-    if blocks:
-        _add_ls(H, g, layout.vdot, np.vstack(blocks), np.concatenate(targets), np.array(w))
+        L[r:r + 3, nr:] = task.J
+        rows = b[r:r + 3]
+        np.multiply(rotation_error(task.rotation_desired, task.rotation), kp, out=rows)
+        rows -= kd * task.angular_velocity
+        rows -= task.Jdot_v
+        scale[r:r + 3] = math.sqrt(2.0 * weight)
+        r += 3
+    # Torque regularization, w ||T x + t0||^2 (the torques are affine in x).
+    if tpl.row_tau is not None:
+        L[tpl.row_tau:] = T
+        b[tpl.row_tau:] = t0
+        np.negative(b[tpl.row_tau:], out=b[tpl.row_tau:])
+    L *= scale[:, None]
+    b *= scale
+    H = L.T @ L
+    H += tpl.H
+    g = L.T @ b
+    np.negative(g, out=g)
     # Posture (its weights are on the template's diagonal).
     target = gains.posture_kp * (limits.posture_q_nominal - data.q_posture) - gains.posture_kd * data.v_posture
-    g[limits.posture_v_indices] -= 2.0 * tpl.posture_weights * target
-    # Torque regularization, w ||T x + t0||^2 (the torques are affine in x).
-    if weights.tau > 0.0:
-        H += (2.0 * weights.tau) * (T.T @ T)
-        g += (2.0 * weights.tau) * (T.T @ t0)
+    g[tpl.posture_columns] -= 2.0 * tpl.posture_weights * target
     return QpMatrices(A_eq, b_eq, T, t0, -limits.torque_limits, limits.torque_limits, lb, ub, H, g, force_rows)
+
+
+def _ls_rows(tpl: QpTemplate, layout: QpLayout, data: QpInput) -> int:
+    """The number of least-squares rows ``data`` needs (to reuse ``tpl`` only if it fits)."""
+    return tpl.row_orientation + 3 * len(data.orientation_tasks) + (0 if tpl.row_tau is None else layout.nu)
 
 
 def _toe_off_basis(foot: FootState):
@@ -426,10 +494,3 @@ def _toe_contact_rows(foot: FootState, kd: float):
     v_toe = foot.velocity[3:] + np.cross(w, r)
     b[3:] = -(foot.Jdot_v[3:] - skew(r) @ foot.Jdot_v[:3] + np.cross(w, np.cross(w, r))) - kd * v_toe
     return rows, b
-
-
-def _add_ls(H: np.ndarray, g: np.ndarray, cols: slice, A: np.ndarray, b: np.ndarray, w) -> None:
-    """Add ``sum_i w_i (A_i x[cols] - b_i)^2`` (row weights ``w``) to ``0.5 x^T H x + g^T x``."""
-    WA = (2.0 * np.asarray(w, dtype=float))[:, None] * A
-    H[cols, cols] += A.T @ WA
-    g[cols] -= WA.T @ b

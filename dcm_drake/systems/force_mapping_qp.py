@@ -252,21 +252,33 @@ class _Program:
         self.template = make_template(layout, limits, weights)
         n, nv, nu = layout.n, layout.nv, layout.nu
         self.n = n
-        n_eq = len(self.template.unactuated_v) + 6 * len(layout.contact_feet)
+        n_eq = self.template.n_eq
         self.prog = MathematicalProgram()
         self.x = x = self.prog.NewContinuousVariables(n, "x")
         self.eq = self.prog.AddLinearEqualityConstraint(np.zeros((n_eq, n)), np.zeros(n_eq), x)
         self.torque = self.prog.AddLinearConstraint(np.zeros((nu, n)), -np.ones(nu), np.ones(nu), x)
-        # Accelerations are free: bounds only on the force magnitudes.
-        self.bounds = self.prog.AddBoundingBoxConstraint(np.zeros(n - nv), np.zeros(n - nv), x[nv:])
-        self.bound_columns = np.arange(nv, n)
+        # Accelerations are free: bounds only on the force magnitudes (the first variables).
+        n_rho = layout.n_rho
+        self.bounds = self.prog.AddBoundingBoxConstraint(np.zeros(n_rho), np.zeros(n_rho), x[layout.rho()])
+        self.bound_columns = np.arange(n_rho)
         self.cost = self.prog.AddQuadraticCost(np.eye(n), np.zeros(n), x, is_convex=True)
         self.equalities, self.inequalities = [self.eq], [self.torque]
+        self._evaluators = (self.cost.evaluator(), [self.eq.evaluator()], [self.torque.evaluator()],
+                            self.bounds.evaluator())
+        self._bounds_set = None  # the force bounds last written (they change only in a toe-off)
         self.backend = make_backend(solver, self, tolerance)
+
+    def evaluators(self):
+        """``(quadratic cost, [linear equality constraints], [linear constraints], bounding box)``:
+        the evaluators of the program's bindings."""
+        return self._evaluators
 
     def update(self, qp: QpMatrices) -> None:
         """Write the tick's coefficients into the program's bindings."""
-        self.eq.evaluator().UpdateCoefficients(qp.A_eq, qp.b_eq)
-        self.torque.evaluator().UpdateCoefficients(qp.T, qp.tau_lower - qp.t0, qp.tau_upper - qp.t0)
-        self.bounds.evaluator().set_bounds(qp.lb, qp.ub)
-        self.cost.evaluator().UpdateCoefficients(qp.H, qp.g, 0.0, True)
+        cost, (eq,), (torque,), box = self._evaluators
+        eq.UpdateCoefficients(qp.A_eq, qp.b_eq)
+        torque.UpdateCoefficients(qp.T, qp.tau_lower - qp.t0, qp.tau_upper - qp.t0)
+        if self._bounds_set is not qp.ub:
+            box.set_bounds(qp.lb, qp.ub)
+            self._bounds_set = qp.ub
+        cost.UpdateCoefficients(qp.H, qp.g, 0.0, True)

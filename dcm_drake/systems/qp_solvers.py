@@ -128,19 +128,22 @@ class ProxQpBackend:
 def program_data(program):
     """The program's QP as arrays, read from its bindings: ``(H, g, A_eq, b_eq, C, l, u,
     lb, ub)`` for ``min 0.5 x'Hx + g'x``, ``A_eq x = b_eq``, ``l <= C x <= u``, ``lb <= x[bound_columns] <= ub``."""
-    cost = program.cost.evaluator()
-    eqs, ins = program.equalities, program.inequalities
-    box = program.bounds.evaluator()
+    cost, eqs, ins, box = program.evaluators()
+    if len(eqs) == 1 and len(ins) == 1:  # the force-mapping program: no stacking
+        eq, c = eqs[0], ins[0]
+        return (cost.Q(), cost.b(), eq.GetDenseA(), eq.lower_bound(), c.GetDenseA(), c.lower_bound(),
+                c.upper_bound(), box.lower_bound(), box.upper_bound())
     return (cost.Q(), cost.b(),
-            np.vstack([b.evaluator().GetDenseA() for b in eqs]), np.concatenate([b.evaluator().lower_bound() for b in eqs]),
-            np.vstack([c.evaluator().GetDenseA() for c in ins]), np.concatenate([c.evaluator().lower_bound() for c in ins]),
-            np.concatenate([c.evaluator().upper_bound() for c in ins]), box.lower_bound(), box.upper_bound())
+            np.vstack([e.GetDenseA() for e in eqs]), np.concatenate([e.lower_bound() for e in eqs]),
+            np.vstack([c.GetDenseA() for c in ins]), np.concatenate([c.lower_bound() for c in ins]),
+            np.concatenate([c.upper_bound() for c in ins]), box.lower_bound(), box.upper_bound())
 
 
 class DaqpBackend:
     """DAQP with a workspace (``daqp.Model``) kept from tick to tick; the previous tick's
     working set starts the next solve. DAQP takes simple bounds on its first variables, so
-    the bounded variables are put first (a permutation of the program's)."""
+    the bounded variables go first (the program puts them first already; any other order
+    is permuted)."""
 
     def __init__(self, program, tolerance: float | None = None):
         import daqp
@@ -149,7 +152,8 @@ class DaqpBackend:
         self.name = "daqp"
         cols = np.asarray(program.bound_columns)
         rest = np.setdiff1d(np.arange(program.n), cols)
-        self.perm = np.concatenate([cols, rest])  # solver variable i is program variable perm[i]
+        perm = np.concatenate([cols, rest])  # solver variable i is program variable perm[i]
+        self.perm = None if np.array_equal(perm, np.arange(program.n)) else perm
         self.n_eq = sum(b.evaluator().num_constraints() for b in program.equalities)
         self.tolerance = tolerance
         self.model = None
@@ -157,8 +161,11 @@ class DaqpBackend:
     def solve(self, program) -> np.ndarray | None:
         H, g, A_eq, b_eq, C, l, u, lb, ub = program_data(program)
         p = self.perm
-        Hp = H[np.ix_(p, p)]
-        A = np.vstack([A_eq, C])[:, p]
+        A = np.vstack([A_eq, C])
+        if p is None:
+            Hp, gp = H, g
+        else:
+            Hp, gp, A = H[np.ix_(p, p)], g[p], A[:, p]
         bu = np.concatenate([ub, b_eq, u])
         bl = np.concatenate([lb, b_eq, l])
         if self.model is None:
@@ -169,18 +176,20 @@ class DaqpBackend:
                 settings = dict(self.model.settings)
                 settings["primal_tol"] = self.tolerance
                 self.model.settings = settings
-            flag = self.model.setup(Hp, g[p], A, bu, bl, sense)
+            flag = self.model.setup(Hp, gp, A, bu, bl, sense)
             if isinstance(flag, tuple):
                 flag = flag[0]
             if flag < 0:
                 self.model = None
                 return None
         else:
-            self.model.update(H=Hp, f=g[p], A=A, bupper=bu, blower=bl)
+            self.model.update(H=Hp, f=gp, A=A, bupper=bu, blower=bl)
         x, _, exitflag, _ = self.model.solve()
         if exitflag <= 0:
             self.model = None  # start the next tick from a fresh workspace
             return None
+        if p is None:
+            return np.array(x)  # a copy: the solver may reuse its buffer
         out = np.empty(len(p))
         out[p] = x
         return out

@@ -216,7 +216,7 @@ def bench_qp_vs_tsid(n_states: int = 300, repeats: int = 3, *, plan=None, settin
         contact = (0, 1) if n_contact == 2 else (0,)
         layout = programs[contact].layout
         form = peer.formulations[contact]
-        n_eq = len(programs[contact].template.unactuated_v) + 6 * len(contact)
+        n_eq = programs[contact].template.n_eq
         cls["sizes"] = {"ours": {"variables": layout.n, "equalities": n_eq, "inequality_rows": layout.nu,
                                  "bounds": layout.n_rho, "solver": solver},
                         "tsid": {"variables": form.form.nVar, "equalities": form.form.nEq,
