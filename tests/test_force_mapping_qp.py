@@ -233,3 +233,31 @@ def test_load_share_is_the_clamped_projection_onto_the_anchor_segment(seed):
     s, *_ = np.linalg.lstsq((b - a)[:2, None], (e - a)[:2], rcond=None)
     assert load_share(e, a, b) == pytest.approx(float(np.clip(s[0], 0.0, 1.0)), abs=1e-12)
     assert load_share(e, a, a) == 0.5  # coincident anchors: an even split
+
+
+def test_floating_base_orientation_task_is_drakes_jacobian(robot):
+    """The pelvis (the floating base) takes its angular velocity rows from v directly: on a
+    random moving state they equal Drake's angular velocity Jacobian and bias; the torso
+    (not floating) has no shortcut."""
+    from pydrake.multibody.tree import JacobianWrtVariable
+
+    from dcm_drake.systems.force_mapping_qp import _free_angular_velocity
+
+    plant, model = robot["plant"], robot["model"]
+    rng = np.random.default_rng(3)
+    ctx = plant.CreateDefaultContext()
+    q = robot["q0"] + 0.1 * rng.normal(size=len(robot["q0"]))
+    k = model.pelvis_body.floating_positions_start()
+    q[k:k + 4] /= np.linalg.norm(q[k:k + 4])  # the floating base's quaternion
+    plant.SetPositions(ctx, q)
+    plant.SetVelocities(ctx, rng.normal(size=model.nv))
+    free = _free_angular_velocity(plant, model.pelvis_body)
+    assert free is not None and _free_angular_velocity(plant, model.torso_body) is None
+    world = plant.world_frame()
+    frame = model.pelvis_body.body_frame()
+    J = plant.CalcJacobianAngularVelocity(ctx, JacobianWrtVariable.kV, frame, world, world)
+    bias = plant.CalcBiasSpatialAcceleration(ctx, JacobianWrtVariable.kV, frame, np.zeros(3), world, world).rotational()
+    np.testing.assert_allclose(free[0], J, atol=1e-12)
+    np.testing.assert_allclose(free[1], bias, atol=1e-12)
+    np.testing.assert_allclose(plant.GetVelocities(ctx)[free[2]],
+                               frame.CalcSpatialVelocityInWorld(ctx).rotational(), atol=1e-12)

@@ -83,8 +83,10 @@ class ForceMappingQP(LeafSystem):
         self._instances = [model.instance]
         self._heading_memo = (None, None)  # a pure memo: (foot yaws, desired rotation)
         self._orientation_frames = (
-            (model.pelvis_body.body_frame(), weights.pelvis_orientation, gains.pelvis_kp, gains.pelvis_kd),
-            (model.torso_body.body_frame(), weights.torso_orientation, gains.torso_kp, gains.torso_kd))
+            (model.pelvis_body.body_frame(), weights.pelvis_orientation, gains.pelvis_kp, gains.pelvis_kd,
+             _free_angular_velocity(plant, model.pelvis_body)),
+            (model.torso_body.body_frame(), weights.torso_orientation, gains.torso_kp, gains.torso_kd,
+             _free_angular_velocity(plant, model.torso_body)))
         self._posture_q = np.asarray(model.posture_q_indices)
         self._posture_v = np.asarray(model.posture_v_indices)
         self._actuated_v = np.asarray(model.actuated_v_indices)
@@ -142,18 +144,22 @@ class ForceMappingQP(LeafSystem):
             frame = foot.sole_frame
             J = plant.CalcJacobianSpatialVelocity(ctx, kV, frame, origin, world, world)
             Jdv = plant.CalcBiasSpatialAcceleration(ctx, kV, frame, origin, world, world).get_coeffs()
-            X = frame.CalcPoseInWorld(ctx)
-            feet.append(FootState(contact, X.rotation().matrix(), X.translation(), J, Jdv, J @ v,
+            X = frame.CalcPoseInWorld(ctx).GetAsMatrix34()
+            feet.append(FootState(contact, X[:, :3], X[:, 3], J, Jdv, J @ v,
                                   self._wrench_bases[i], toe_off=contact and toe_off_side == i,
                                   contact_points=foot.contact_points, mu=self.mu, n_edges=self._n_edges))
         com = self._com.Eval(context)
         L = plant.CalcSpatialMomentumInWorldAboutPoint(ctx, self._instances, com).rotational()
         R_d = self._heading(support)
         tasks = []
-        for frame, w, kp, kd in self._orientation_frames:
-            J = plant.CalcJacobianAngularVelocity(ctx, kV, frame, world, world)
-            Jdv = plant.CalcBiasSpatialAcceleration(ctx, kV, frame, origin, world, world).rotational()
-            tasks.append((OrientationTask(frame.CalcRotationMatrixInWorld(ctx).matrix(), J @ v, J, Jdv, R_d),
+        for frame, w, kp, kd, free in self._orientation_frames:
+            if free is None:
+                J = plant.CalcJacobianAngularVelocity(ctx, kV, frame, world, world)
+                Jdv = plant.CalcBiasSpatialAcceleration(ctx, kV, frame, origin, world, world).rotational()
+                omega = J @ v
+            else:  # the body's own angular velocity variables: J = [0 I 0], Jdot v = 0
+                J, Jdv, omega = free[0], free[1], v[free[2]]
+            tasks.append((OrientationTask(frame.CalcRotationMatrixInWorld(ctx).matrix(), omega, J, Jdv, R_d),
                           w, kp, kd))
         swing = None
         ref = self._swing.Eval(context)
@@ -240,6 +246,25 @@ class ForceMappingQP(LeafSystem):
         out[nu + 9] = solve_ms
         discrete_state.set_value(self._xd, out)
         return EventStatus.Succeeded()
+
+
+def _free_angular_velocity(plant, body):
+    """``(J, Jdot v, slice of v)`` if ``body``'s angular velocity in the world, expressed in
+    the world, is three of the generalized velocities (a floating base on a quaternion
+    floating joint from the world: ``v = [w_WB, v_WB]``), else ``None``."""
+    if not body.is_floating_base_body():
+        return None
+    joint = next((plant.get_joint(j) for j in plant.GetJointIndices(body.model_instance())
+                  if plant.get_joint(j).child_body().index() == body.index()), None)
+    if joint is None or joint.type_name() != "quaternion_floating" or joint.parent_body().index() != plant.world_body().index():
+        return None
+    start = body.floating_velocities_start_in_v()
+    J = np.zeros((3, plant.num_velocities()))
+    J[:, start:start + 3] = np.eye(3)
+    J.flags.writeable = False
+    bias = np.zeros(3)
+    bias.flags.writeable = False
+    return J, bias, slice(start, start + 3)
 
 
 class _Program:
