@@ -13,3 +13,10 @@ def shared_on_copy(cls):
     unrestricted update); for an immutable value a copy is pure cost."""
     cls.__deepcopy__ = _same
     return cls
+
+
+def identical(a, b) -> bool:
+    """``a`` and ``b`` hold the same numbers bit for bit (same shape and dtype; NaN equals
+    NaN, -0.0 differs from 0.0): a cheap test that a stored value did not change
+    (``numpy.array_equal`` costs about ten times as much on the short vectors of a tick)."""
+    return a.shape == b.shape and a.dtype == b.dtype and a.tobytes() == b.tobytes()

@@ -9,6 +9,7 @@ from pydrake.systems.framework import LeafSystem, ValueProducer
 from dcm_drake.core.dcm import GRAVITY
 from dcm_drake.core.dcm_spline import DcmSpline
 from dcm_drake.core.generators import make_generator
+from dcm_drake.core.immutable import identical
 from dcm_drake.core.preview import PreviewWindow
 from dcm_drake.core.walking_phases import Phase
 from dcm_drake.systems.walking_state_machine import SupportState, same_window
@@ -88,7 +89,7 @@ class DcmTrajectoryGenerator(LeafSystem):
         step = self._step.Eval(context)
         rest = self._rest_point(context)
         previous = value.get_value()
-        if previous is not None and previous[1] is step and np.array_equal(previous[2], rest):
+        if previous is not None and previous[1] is step and identical(previous[2], rest):
             return
         value.set_value((self.generator.initial_transfer(step[0], rest, window.t_initial_transfer), step, rest))
 

@@ -275,7 +275,7 @@ class _Program:
                  tolerance: float | None):
         self.layout = layout
         self.template = make_template(layout, limits, weights)
-        n, nv, nu = layout.n, layout.nv, layout.nu
+        n, nu = layout.n, layout.nu
         self.n = n
         n_eq = self.template.n_eq
         self.prog = MathematicalProgram()

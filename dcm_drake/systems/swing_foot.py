@@ -9,7 +9,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.math import RollPitchYaw
 from pydrake.systems.framework import EventStatus, LeafSystem, ValueProducer
 
-from dcm_drake.core.immutable import shared_on_copy
+from dcm_drake.core.immutable import identical, shared_on_copy
 from dcm_drake.core.footstep_plan import Side
 from dcm_drake.core.swing_trajectory import SwingSample, SwingTrajectory
 from dcm_drake.core.walking_phases import Phase
@@ -107,7 +107,7 @@ class SwingFootTrajectory(LeafSystem):
         latched = context.get_discrete_state(self._latch).value()
         if latched[0] == support.step:
             previous = value.get_value()
-            if previous is None or not np.array_equal(previous, latched):
+            if previous is None or not identical(previous, latched):
                 value.set_value(latched.copy())
             return
         self._plant.SetPositionsAndVelocities(self._context, self._state.Eval(context))
@@ -126,8 +126,7 @@ class SwingFootTrajectory(LeafSystem):
             changed = True
         if self.retarget:
             record = self._record.Eval(context)
-            if record is not None and not np.array_equal(record, context.get_discrete_state(self._retarget).value(),
-                                                         equal_nan=True):
+            if record is not None and not identical(record, context.get_discrete_state(self._retarget).value()):
                 discrete_state.set_value(self._retarget, record)
                 changed = True
         return EventStatus.Succeeded() if changed else EventStatus.DidNothing()

@@ -29,7 +29,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import EventStatus, LeafSystem, ValueProducer
 
-from dcm_drake.core.immutable import shared_on_copy
+from dcm_drake.core.immutable import identical, shared_on_copy
 from dcm_drake.core.footstep_plan import FootGeometry, Foothold, FootstepPlan, Side
 from dcm_drake.core.preview import DEFAULT_PREVIEW, PreviewWindow, check_preview, preview_window
 from dcm_drake.core.walking_phases import Phase
@@ -176,7 +176,7 @@ class WalkingStateMachine(LeafSystem):
     def _calc_stored(self, context, value):
         v = context.get_discrete_state(self._xd).value()
         numbers, state = value.get_value()
-        if numbers is None or not np.array_equal(numbers, v):
+        if numbers is None or not identical(numbers, v):
             key = v.tobytes()
             state = self._decoded_memo.get(key)  # the object the update encoded, if it was this one
             value.set_value((v.copy(), decode_state(v) if state is None else state))
