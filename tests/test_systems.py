@@ -331,3 +331,14 @@ def test_force_windows_sum_the_active_pushes():
         np.testing.assert_array_equal(applied.F_Bq_W.rotational(), [0, 0, 0])
     with pytest.raises(InvalidInputError, match="Push.duration"):
         Push(0.1, 0.0, (1.0, 0.0, 0.0))
+
+
+def test_phase_numbers_decode_to_the_enum_and_bad_numbers_are_refused():
+    from dcm_drake.core.walking_phases import Phase, phase_from_number
+
+    for p in Phase:
+        assert phase_from_number(float(p)) is Phase(int(p))
+        assert phase_from_number(np.float64(p) + 1e-9) is p
+    for bad in (-1.0, 4.0, 1.5, float("nan")):
+        with pytest.raises(ValueError):
+            phase_from_number(bad)

@@ -12,7 +12,7 @@ from pydrake.systems.scalar_conversion import TemplateSystem
 
 from dcm_drake.core import dcm
 from dcm_drake.systems import SCALARS
-from dcm_drake.errors import InvalidInputError, require_finite, require_positive
+from dcm_drake.errors import require_finite, require_positive
 
 
 @TemplateSystem.define("DcmController_", T_list=SCALARS)
@@ -39,28 +39,40 @@ def DcmController_(T):
             self._com_vel = self.DeclareVectorInputPort("com_velocity", 3)
             self._dcm_d = self.DeclareVectorInputPort("dcm_desired", 3)
             self._dcm_vel_d = self.DeclareVectorInputPort("dcm_velocity_desired", 3)
-            # One computation for the four outputs, cached until an input changes.
+            # The tracking law (32) once per tick, cached until an input changes; each
+            # output derives its own quantity from it when (and only if) it is evaluated.
             self._law = self.DeclareCacheEntry(
                 "tracking_law", ValueProducer(allocate=lambda: AbstractValue.Make(None), calc=self._calc_law),
                 prerequisites_of_calc={self.all_input_ports_ticket()})
-            self.DeclareVectorOutputPort("vrp_command", 3, lambda c, y: y.SetFromVector(self._law.Eval(c)[0]))
-            self.DeclareVectorOutputPort("ecmp_command", 3, lambda c, y: y.SetFromVector(self._law.Eval(c)[1]))
-            self.DeclareVectorOutputPort("force_external_desired", 3,
-                                         lambda c, y: y.SetFromVector(self._law.Eval(c)[2]))
-            self.DeclareVectorOutputPort("force_total_command", 3, lambda c, y: y.SetFromVector(self._law.Eval(c)[3]))
+            law = {self._law.ticket()}
+            self.DeclareVectorOutputPort("vrp_command", 3, lambda c, y: y.SetFromVector(self._law.Eval(c)[4]),
+                                         prerequisites_of_calc=law)
+            self.DeclareVectorOutputPort("ecmp_command", 3, lambda c, y: y.SetFromVector(
+                dcm.vrp_to_ecmp(self._law.Eval(c)[4], self.delta_z_vrp)), prerequisites_of_calc=law)
+            self.DeclareVectorOutputPort("force_external_desired", 3, self._calc_force_external,
+                                         prerequisites_of_calc=law)
+            self.DeclareVectorOutputPort("force_total_command", 3, self._calc_force_total, prerequisites_of_calc=law)
 
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, other.k_xi, other.delta_z_vrp, other.mass, other.g, converter=converter)
 
         def _calc_law(self, context, value):
-            """(32), (11), (34), (36) from the estimated CoM state and the reference."""
+            """(32) from the estimated CoM state and the reference: ``(x, xi, xi_d,
+            xi_dot_d, r_vrp)`` with the estimated DCM of (3)."""
             x = self._com.Eval(context)
             xi = dcm.dcm_from_com(x, self._com_vel.Eval(context), self.b)  # eq. (3)
             xi_d, xid_d = self._dcm_d.Eval(context), self._dcm_vel_d.Eval(context)
-            vrp = dcm.dcm_tracking_vrp(xi, xi_d, xid_d, self.k_xi, self.b)
-            value.set_value((vrp, dcm.vrp_to_ecmp(vrp, self.delta_z_vrp),
-                             dcm.desired_external_force(x, vrp, self.mass, self.delta_z_vrp, self.g),
-                             dcm.commanded_total_force(x, xi, xi_d, xid_d, self.mass, self.k_xi, self.b)))
+            value.set_value((x, xi, xi_d, xid_d, dcm.dcm_tracking_vrp(xi, xi_d, xid_d, self.k_xi, self.b)))
+
+        def _calc_force_external(self, context, output):
+            """(34) from the commanded VRP."""
+            x, _, _, _, vrp = self._law.Eval(context)
+            output.SetFromVector(dcm.desired_external_force(x, vrp, self.mass, self.delta_z_vrp, self.g))
+
+        def _calc_force_total(self, context, output):
+            """(36), with the estimated mass, CoM and DCM."""
+            x, xi, xi_d, xid_d, _ = self._law.Eval(context)
+            output.SetFromVector(dcm.commanded_total_force(x, xi, xi_d, xid_d, self.mass, self.k_xi, self.b))
 
     return Impl
 

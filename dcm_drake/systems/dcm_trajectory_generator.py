@@ -11,7 +11,7 @@ from dcm_drake.core.dcm_spline import DcmSpline
 from dcm_drake.core.generators import make_generator
 from dcm_drake.core.immutable import identical
 from dcm_drake.core.preview import PreviewWindow
-from dcm_drake.core.walking_phases import Phase
+from dcm_drake.core.walking_phases import Phase, phase_from_number
 from dcm_drake.systems.walking_state_machine import SupportState, same_window
 
 
@@ -103,7 +103,7 @@ class DcmTrajectoryGenerator(LeafSystem):
         return step[1] if phase is Phase.SINGLE_SUPPORT else step[2]
 
     def _calc_sample(self, context, value):
-        phase = Phase(int(round(self._phase.Eval(context)[0])))
+        phase = phase_from_number(self._phase.Eval(context)[0])
         spline = self._spline(context, phase)
         if spline is None:
             out = np.zeros((2, 3))

@@ -10,7 +10,7 @@ from pydrake.systems.framework import DiagramBuilder, EventStatus, LeafSystem
 
 from dcm_drake.core import steering as core
 from dcm_drake.core.footstep_plan import Foothold
-from dcm_drake.core.walking_phases import Phase
+from dcm_drake.core.walking_phases import phase_from_number
 from dcm_drake.errors import InvalidInputError, require_positive
 
 SLIDERS = ("vx [m/s]", "vy [m/s]", "yaw rate [rad/s]")
@@ -99,7 +99,7 @@ class SteeringFootstepSource(LeafSystem):
 
     def _update(self, context, state):
         s = self.get_steering_state(context)
-        phase = Phase(int(round(self._phase.Eval(context)[0])))
+        phase = phase_from_number(self._phase.Eval(context)[0])
         step = int(round(self._step.Eval(context)[0]))
         new = core.update(s, phase, step, self._command.Eval(context), self.options)
         if new is s:
