@@ -14,7 +14,8 @@ from dcm_drake.core.footstep_plan import Foothold, Side, straight_walk
 from dcm_drake.core.generators import make_generator
 from dcm_drake.core.preview import preview_window
 from dcm_drake.core.step_adjustment import (RetargetedSwing, StepAdjustmentParams, StepProblem, adjust_step,
-                                            sole_distance, step_targets, terrain_regions)
+                                            next_single_support_grid, sole_distance, step_targets,
+                                            terrain_regions)
 from dcm_drake.core.swing_trajectory import SwingTrajectory
 from dcm_drake.core.terrain import Staircase
 from dcm_drake.core.walking_phases import Phase
@@ -209,6 +210,191 @@ def test_sole_distance_closed_forms():
     assert sole_distance(sole(0, 0.0), sole(0.0, 0.0, 0.07)) == pytest.approx(0.07, abs=1e-12)
     # corner to corner
     assert sole_distance(sole(0, 0), sole(0.22 + 0.03, 0.1 + 0.04)) == pytest.approx(0.05, abs=1e-12)
+
+
+# ---- the step after: a two-step plan ----------------------------------------------------------
+@pytest.fixture(scope="module")
+def two_step_setup():
+    plan = straight_walk(6, 0.3, 0.19, t_step=0.8, t_ds=0.2, t_initial_transfer=0.8)
+    gen = make_generator("cds", DZ, G)
+    return plan, gen, step_targets(plan, gen, 4, next_single_support_grid(StepAdjustmentParams()))
+
+
+def two_step_problem(plan, gen, targets, k, t, dcm_offset):
+    prob, ss = problem(plan, gen, targets, k, t, dcm_offset)
+    after = plan.steps[k + 1] if k + 1 < plan.n_steps else None
+    return StepProblem(prob.dcm, prob.stance, prob.target, prob.remaining_nominal, prob.remaining_current,
+                       prob.next_step, prob.omega, prob.half_sole, after), ss
+
+
+def retimed(plan, k, u, v, ss_next):
+    """``plan`` with step k at ``u``, step k + 1 at ``v`` and its single support ``ss_next``."""
+    out = plan.with_step(k - 1, Foothold(u, 0.0, plan.steps[k - 1].side))
+    out = out.with_step(k, Foothold(v, 0.0, plan.steps[k].side))
+    durations = list(out.step_durations)
+    durations[k] = out.t_ds + ss_next
+    return out.replace(step_durations=tuple(durations))
+
+
+def test_follower_maps_match_the_generator_for_a_moved_and_retimed_step_after(two_step_setup):
+    plan, gen, targets = two_step_setup
+    k = 3
+    tgt = targets[k - 1]
+    assert len(tgt.followers) == StepAdjustmentParams().n_next_timings
+    assert tgt.followers[-1].single_support == pytest.approx(tgt.next_single_support)
+    assert tgt.followers[0].single_support == pytest.approx(StepAdjustmentParams().min_next_single_support)
+    for f in tgt.followers:
+        u = plan.steps[k - 1].position + [0.07, -0.04, 0.0]
+        v = plan.steps[k].position + [-0.1, 0.2, 0.0]
+        moved = retimed(plan, k, u, v, f.single_support)
+        w = preview_window(moved, k, 4)
+        ss = gen.step_reference(w).single_support(0)
+        np.testing.assert_allclose(f.a * u + f.a_next * v + f.a_stance * w.feet[0].position + f.c0,
+                                   ss.evaluate(ss.end_time)[0], atol=1e-12)
+    # a shorter single support of the step after gives its foothold more weight (eq. 21)
+    assert tgt.followers[0].a_next[1] > tgt.followers[-1].a_next[1] > 0.0
+
+
+def drake_two_step(prob, params, limits, follower, tau_bounds, c):
+    """The two-step QP in (u, v, tau) for one follower map, solved by Drake (yaw 0)."""
+    tgt = prob.target
+    s = prob.stance.position[:2]
+    xi = prob.dcm[:2] - s
+    n, n2 = tgt.foothold.position[:2] - s, tgt.next_foothold.position[:2] - s
+    a, a2 = follower.a[0], follower.a_next[0]
+    const = follower.a_stance[:2] * s + follower.c0[:2] + (a + a2 - 1.0) * s
+    tau_nom = math.exp(prob.omega * prob.remaining_nominal)
+    mp = MathematicalProgram()
+    u = mp.NewContinuousVariables(2, "u")
+    v = mp.NewContinuousVariables(2, "v")
+    tau = mp.NewContinuousVariables(1, "tau")[0]
+    d = xi - c
+    res = [c[i] + tau * d[i] - a * u[i] - a2 * v[i] - const[i] for i in range(2)]
+    w, wv = params.w_step, params.w_next_step
+    mp.AddQuadraticCost(w * ((u[0] - n[0]) ** 2 + (u[1] - n[1]) ** 2) + wv * ((v[0] - n2[0]) ** 2 + (v[1] - n2[1]) ** 2)
+                        + params.w_offset * (res[0] ** 2 + res[1] ** 2) + params.w_time * (tau - tau_nom) ** 2)
+    side = tgt.foothold.side.sign
+    L, W, lat = limits.max_step_length, limits.max_step_width, params.min_lateral_distance
+    # u: the step's own box (no crossing of the stance foot)
+    mp.AddBoundingBoxConstraint([-L, lat if side > 0 else -W], [L, W if side > 0 else -lat], u)
+    # v - u: the step after on the other side of u, within the limits
+    lo_d = [-L, -W if side > 0 else lat]
+    hi_d = [L, -lat if side > 0 else W]
+    for i in range(2):
+        mp.AddLinearConstraint(v[i] - u[i] >= lo_d[i])
+        mp.AddLinearConstraint(v[i] - u[i] <= hi_d[i])
+    m = prob.after_next.position[:2] - s
+    mp.AddBoundingBoxConstraint([m[0] - L, m[1] - W if side > 0 else m[1] + lat],
+                                [m[0] + L, m[1] - lat if side > 0 else m[1] + W], v)
+    mp.AddBoundingBoxConstraint(*tau_bounds, tau)
+    result = Solve(mp)
+    assert result.is_success()
+    extra = params.w_next_time * (follower.single_support - tgt.next_single_support) ** 2
+    return (result.GetSolution(u) + s, result.GetSolution(v) + s, result.GetSolution(tau),
+            result.get_optimal_cost() + extra)
+
+
+def reference_end(plan, gen, k, res, ss_next_nominal):
+    """The end of SS_k's reference of the plan ``res`` leaves (the generator on the
+    adjusted footholds and durations): where the walk wants the DCM at touchdown."""
+    nxt = res.next_position if res.next_position is not None else plan.steps[k].position
+    ss_next = res.next_single_support if res.next_single_support is not None else ss_next_nominal
+    moved = retimed(plan, k, res.position, nxt, ss_next)
+    ss = gen.step_reference(preview_window(moved, k, 4)).single_support(0)
+    return ss.evaluate(ss.end_time)[0][:2]
+
+
+@pytest.mark.parametrize("t, offset", [(0.1, (0.0, 0.04, 0.0)), (0.3, (0.0, 0.06, 0.0)), (0.1, (0.03, 0.04, 0.0)),
+                                       (0.05, (-0.02, 0.05, 0.0)), (0.1, (0.0, 0.12, 0.0))])
+def test_a_push_towards_the_stance_foot_plans_the_step_after(two_step_setup, t, offset):
+    """SS_3 (the left foot stands, the right one swings), the DCM pushed to the left: the
+    right foot may not cross (it stops 0.13 m right of the stance foot), so the step after
+    (the left foot, from the right one's foothold) steps out to the left. The result is
+    the exact optimum of the two-step QP (Drake's solver, the best over the follower
+    durations), no dearer than the step alone (whose optimum it contains), within the
+    limits; the predicted touchdown DCM is eq. (20)."""
+    plan, gen, targets = two_step_setup
+    params = StepAdjustmentParams()
+    prob, _ = two_step_problem(plan, gen, targets, 3, t, offset)
+    regions = terrain_regions(None, 0.22, 0.1, 0.01)
+    one = adjust_step(prob, StepAdjustmentParams(two_step=False), plan.limits, regions)
+    r = adjust_step(prob, params, plan.limits, regions)
+    assert one.limited and r.limited and r.next_position is not None
+    assert r.cost <= one.cost
+    stance = prob.stance.position
+    assert stance[1] - r.position[1] >= params.min_lateral_distance - 1e-9  # no crossing
+    lateral_after = r.next_position[1] - r.position[1]
+    assert params.min_lateral_distance - 1e-9 <= lateral_after <= plan.limits.max_step_width + 1e-9
+    assert r.next_position[1] > plan.steps[3].position[1] + 0.02  # out in the push direction
+    moved = retimed(plan, 3, r.position, r.next_position, r.next_single_support)  # a valid plan
+    assert moved.step_durations[3] == pytest.approx(plan.t_ds + r.next_single_support)
+    # the exact optimum: Drake's QP, the best of the follower durations
+    T_nom = prob.remaining_nominal
+    bounds = (math.exp(prob.omega * min(params.min_remaining_time, T_nom)),
+              math.exp(prob.omega * (T_nom + params.max_delay)))
+    best = min((drake_two_step(prob, params, plan.limits, f, bounds, r.ankle) + (f,) for f in prob.target.followers),
+               key=lambda x: x[3])
+    u, v, tau, cost, f = best
+    assert r.cost == pytest.approx(cost, rel=1e-5, abs=1e-9)
+    assert r.next_single_support == pytest.approx(f.single_support)
+    np.testing.assert_allclose(r.position[:2], u, atol=1e-4)
+    np.testing.assert_allclose(r.next_position[:2], v, atol=1e-4)
+    assert r.tau == pytest.approx(tau, rel=1e-4)
+    # eq. (20): the predicted touchdown DCM with the VRP at the stance sole plus the ankle
+    np.testing.assert_allclose(r.dcm_touchdown, stance[:2] + r.ankle + r.tau * (prob.dcm[:2] - stance[:2] - r.ankle),
+                               atol=1e-12)
+
+
+@pytest.mark.parametrize("t, dy", [(0.2, 0.035), (0.3, 0.04)])
+def test_with_the_step_after_the_dcm_reaches_the_adjusted_plan(two_step_setup, t, dy):
+    """The capture condition: pushed sideways towards the stance foot, the step alone
+    (stopped by the crossing bound) leaves the touchdown DCM centimetres off the
+    reference; with the step after nearly free (``w_next_step`` small) and retimed, the
+    DCM predicted by eq. (20) at touchdown is the end of the single-support reference the
+    generator makes from the adjusted plan (to 1 mm), so from there on the DCM follows
+    that plan. (Larger pushes meet the limits: the step after may not go farther than
+    max_step_width from the planned step after it.)"""
+    plan, gen, targets = two_step_setup
+    prob, _ = two_step_problem(plan, gen, targets, 3, t, (0.0, dy, 0.0))
+    regions = terrain_regions(None, 0.22, 0.1, 0.01)
+    nominal_ss = prob.target.next_single_support
+    one = adjust_step(prob, StepAdjustmentParams(two_step=False), plan.limits, regions)
+    assert np.linalg.norm(reference_end(plan, gen, 3, one, nominal_ss) - one.dcm_touchdown) > 0.015
+    r = adjust_step(prob, StepAdjustmentParams(w_next_step=1e-4), plan.limits, regions)
+    assert r.next_position is not None and r.next_single_support < nominal_ss
+    assert np.linalg.norm(reference_end(plan, gen, 3, r, nominal_ss) - r.dcm_touchdown) < 1e-3
+
+
+def test_the_step_after_is_planned_only_when_the_step_is_limited(two_step_setup):
+    plan, gen, targets = two_step_setup
+    regions = terrain_regions(None, 0.22, 0.1, 0.01)
+    for k, t in [(2, 0.1), (3, 0.3), (5, 0.5)]:  # on the reference: the nominal, nothing else
+        prob, _ = two_step_problem(plan, gen, targets, k, t, (0.0, 0.0, 0.0))
+        r = adjust_step(prob, StepAdjustmentParams(), plan.limits, regions)
+        assert r.nominal and not r.limited and r.next_position is None
+    # a forward push the step's box absorbs: one step
+    prob, _ = two_step_problem(plan, gen, targets, 3, 0.1, (0.1, 0.0, 0.0))
+    r = adjust_step(prob, StepAdjustmentParams(), plan.limits, regions)
+    assert not r.nominal and not r.limited and r.next_position is None
+
+
+def test_the_source_applies_a_two_step_request():
+    plan = straight_walk(3, 0.3, t_step=0.8, t_ds=0.2, t_initial_transfer=0.0)
+    b = DiagramBuilder()
+    source = b.AddSystem(FootstepSource(plan))
+    b.ExportInput(source.GetInputPort("step_adjustment"), "adjust")
+    d = b.Build()
+    sim = Simulator(d)
+    ctx = sim.get_mutable_context()
+    u = Foothold([0.1, -0.035, 0.0], 0.0, Side.RIGHT)
+    v = Foothold([0.3, 0.4, 0.0], 0.0, Side.LEFT)
+    d.get_input_port(0).FixValue(ctx, StepAdjustment(0, u, 0.5, v, 0.45))
+    sim.AdvanceTo(0.002)
+    new = source.get_plan(source.GetMyContextFromRoot(ctx))
+    np.testing.assert_allclose(new.steps[0].position, u.position)
+    np.testing.assert_allclose(new.steps[1].position, v.position)
+    assert new.step_durations[:3] == pytest.approx((0.5, 0.45, plan.step_durations[2]))
+    np.testing.assert_allclose(new.steps[2].position, plan.steps[2].position)
 
 
 def test_params_reject_bad_values():

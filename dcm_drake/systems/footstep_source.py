@@ -16,11 +16,15 @@ from dcm_drake.errors import InvalidInputError
 @dataclass(frozen=True)
 class StepAdjustment:
     """A request to move ``steps[index]`` (0-based) of the plan to ``foothold`` (and, if
-    ``duration`` is given, to set ``step_durations[index]`` to it: timing adjustment)."""
+    ``duration`` is given, to set ``step_durations[index]`` to it: timing adjustment);
+    ``next_foothold`` / ``next_duration``, if given, do the same for ``steps[index + 1]``
+    (a two-step plan)."""
 
     index: int
     foothold: Foothold
     duration: float | None = None
+    next_foothold: Foothold | None = None
+    next_duration: float | None = None
 
 
 class FootstepSource(LeafSystem):
@@ -73,15 +77,32 @@ class FootstepSource(LeafSystem):
         if request is None:
             return EventStatus.DidNothing()
         plan = self.get_plan(context)
-        current = plan.steps[request.index]
-        retime = request.duration is not None and request.duration != plan.step_durations[request.index]
-        if (current.side is request.foothold.side and current.yaw == request.foothold.yaw
-                and (current.position == request.foothold.position).all() and not retime):
+        changes = [(request.index, request.foothold, request.duration)]
+        if request.next_foothold is not None or request.next_duration is not None:
+            changes.append((request.index + 1, request.next_foothold, request.next_duration))
+        new = changed_plan(plan, changes)
+        if new is plan:
             return EventStatus.DidNothing()
-        new = plan.with_step(request.index, request.foothold)
-        if retime:
-            durations = list(new.step_durations)
-            durations[request.index] = float(request.duration)
-            new = new.replace(step_durations=tuple(durations))
         state.get_mutable_abstract_state(self._plan_index).set_value(new)
         return EventStatus.Succeeded()
+
+
+def changed_plan(plan: FootstepPlan, changes) -> FootstepPlan:
+    """``plan`` with every ``(index, foothold, duration)`` of ``changes`` applied at once
+    (``foothold`` / ``duration`` ``None``: unchanged; one validation of the whole new plan,
+    so two steps may move together where either alone would break a limit); ``plan``
+    itself when nothing changes."""
+    steps, durations = list(plan.steps), list(plan.step_durations)
+    changed = False
+    for index, foothold, duration in changes:
+        current = steps[index]
+        if foothold is not None and not (current.side is foothold.side and current.yaw == foothold.yaw
+                                         and (current.position == foothold.position).all()):
+            steps[index] = foothold
+            changed = True
+        if duration is not None and duration != durations[index]:
+            durations[index] = float(duration)
+            changed = True
+    if not changed:
+        return plan
+    return plan.replace(steps=tuple(steps), step_durations=tuple(durations))

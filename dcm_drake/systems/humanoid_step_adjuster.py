@@ -23,11 +23,11 @@ from pydrake.systems.framework import LeafSystem
 from dcm_drake.core.footstep_plan import Foothold, FootstepPlan
 from dcm_drake.core.generators import make_generator
 from dcm_drake.core.preview import DEFAULT_PREVIEW
-from dcm_drake.core.step_adjustment import (StepAdjustmentParams, StepProblem, adjust_step, step_targets,
-                                            terrain_regions)
+from dcm_drake.core.step_adjustment import (StepAdjustmentParams, StepProblem, adjust_step,
+                                            next_single_support_grid, step_targets, terrain_regions)
 from dcm_drake.core.walking_phases import Phase
 from dcm_drake.errors import InvalidInputError, require_positive
-from dcm_drake.systems.footstep_source import StepAdjustment
+from dcm_drake.systems.footstep_source import StepAdjustment, changed_plan
 from dcm_drake.systems.walking_state_machine import SupportState
 
 ADJUSTMENT_LOG_SIZE = 6
@@ -62,7 +62,8 @@ class HumanoidStepAdjuster(LeafSystem):
         self.period = require_positive("HumanoidStepAdjuster.period", period)
         gen = make_generator(generator, delta_z_vrp, g)
         self.omega = gen.omega
-        self.targets = step_targets(plan, gen, n_preview)
+        self.targets = step_targets(plan, gen, n_preview,
+                                    next_single_support_grid(params) if params.two_step else None)
         self.terrain = terrain
         self.regions = terrain_regions(terrain, plan.foot.length, plan.foot.width, params.edge_margin)
         self.half_sole = (0.5 * plan.foot.length, 0.5 * plan.foot.width)
@@ -87,9 +88,10 @@ class HumanoidStepAdjuster(LeafSystem):
             return None
         target = self.targets[k - 1]
         next_step = self.plan.steps[k] if k < self.plan.n_steps else None
+        after_next = self.plan.steps[k + 1] if k + 1 < self.plan.n_steps else None
         problem = StepProblem(np.asarray(dcm, float), support.stance_foot, target,
                               support.phase_start + target.single_support - t, t_end - t, next_step, self.omega,
-                              self.half_sole)
+                              self.half_sole, after_next)
         result = adjust_step(problem, p, plan.limits, self.regions, self.terrain, plan.limits.max_step_height)
         if result is None:
             return None
@@ -104,17 +106,40 @@ class HumanoidStepAdjuster(LeafSystem):
         exact = result.nominal  # back to the plan: exactly
         same_place = np.linalg.norm(current.position - foothold.position) <= (0.0 if exact else p.tolerance)
         same_time = abs(current_ss - single_support) < (0.5 * self.period if exact else p.time_tolerance)
-        if same_place and same_time:
+        # The step after: the two-step plan's, else back to the original plan's.
+        next_foothold = next_ss = None
+        same_next = True
+        if k < min(plan.n_steps, self.plan.n_steps):
+            if result.next_position is not None:
+                next_foothold = Foothold(result.next_position, target.next_foothold.yaw, target.next_foothold.side)
+                next_ss = max(math.ceil(result.next_single_support / self.period - 1e-6), 1) * self.period
+                tol, ttol = p.tolerance, p.time_tolerance
+            else:
+                next_foothold = self.plan.steps[k]
+                next_ss = self.plan.step_durations[k] - self.plan.t_ds
+                tol, ttol = 0.0, 0.5 * self.period
+            cur_next, cur_next_ss = plan.steps[k], plan.step_durations[k] - plan.t_ds
+            next_place = np.linalg.norm(cur_next.position - next_foothold.position) <= tol
+            next_time = abs(cur_next_ss - next_ss) < ttol
+            same_next = next_place and next_time
+            if next_place:
+                next_foothold = cur_next
+            if next_time:
+                next_ss = cur_next_ss
+        if same_place and same_time and same_next:
             return None
         if same_place:
             foothold = current
         if same_time:
             single_support = current_ss
-        try:
-            plan.with_step(k - 1, foothold)
+        try:  # the plan stays valid (both steps at once: either alone may break a limit)
+            changed_plan(plan, [(k - 1, foothold, single_support + plan.t_ds)]
+                         + ([] if next_foothold is None else [(k, next_foothold, next_ss + plan.t_ds)]))
         except InvalidInputError:
             return None
-        return StepAdjustment(k - 1, foothold, single_support + plan.t_ds)
+        if next_foothold is None:
+            return StepAdjustment(k - 1, foothold, single_support + plan.t_ds)
+        return StepAdjustment(k - 1, foothold, single_support + plan.t_ds, next_foothold, next_ss + plan.t_ds)
 
     def _calc_request(self, context, output):
         plan = self._plan.Eval(context)
