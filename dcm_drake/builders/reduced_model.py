@@ -123,7 +123,7 @@ def build_reduced_walk(plan: FootstepPlan, generator: str = "cds", *, mass: floa
     """The reduced closed loop walking ``plan``: logs ``dcm_desired``, ``dcm``, ``vrp_desired``,
     ``vrp`` (commanded, eq. 32), ``ecmp_desired``, ``ecmp``, ``com``, ``phase``."""
     builder = DiagramBuilder()
-    source = builder.AddNamedSystem("footstep_source", FootstepSource(plan, period))
+    source = builder.AddNamedSystem("footstep_source", FootstepSource(plan, period, accept_adjustments=False))
     sm = builder.AddNamedSystem("walking_state_machine", WalkingStateMachine(plan, period, n_preview))
     gen = builder.AddNamedSystem("dcm_trajectory_generator", DcmTrajectoryGenerator(generator, delta_z_vrp, g))
     check_generator_for_plan(gen.generator, plan)
