@@ -55,11 +55,11 @@ measured DCM (its nominal is again the original plan's).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
-from dcm_drake.core.footstep_plan import Foothold, FootstepPlan, Side
+from dcm_drake.core.footstep_plan import Foothold, FootstepPlan
 from dcm_drake.core.preview import preview_window
 from dcm_drake.errors import InvalidInputError, require_finite
 
@@ -357,12 +357,10 @@ def adjust_step(problem: StepProblem, params: StepAdjustmentParams, limits, regi
     for region in regions:
         if max_step_height is not None and abs(region.z - z_s) > max_step_height + 1e-9:
             continue
-        lo, hi = box_lo.copy(), box_hi.copy()
-        if not region.floor:
-            rlo, rhi = _region_in_stance_frame(region, R, s_xy)
-            lo, hi = np.maximum(lo, rlo), np.minimum(hi, rhi)
-        if np.any(lo > hi):
+        clipped = _clip_to_region(region, box_lo, box_hi, R, s_xy)
+        if clipped is None:
             continue
+        lo, hi = clipped
         sol = _solve_box(xi, d, c, n, a, const, tau_nom, tau_lo, tau_hi, lo, hi, p)
         u, tau, cost = sol
         if region.floor and terrain is not None:
@@ -454,12 +452,10 @@ def _two_step(pr, p, limits, regions, terrain, max_step_height, R, s_xy, xi, c, 
         if max_step_height is not None and (abs(region.z - z_s) > max_step_height + 1e-9
                                             or abs(region2.z - region.z) > max_step_height + 1e-9):
             continue
-        lo, hi = free_lo.copy(), free_hi.copy()
-        if not region.floor:
-            rlo, rhi = _region_in_stance_frame(region, R, s_xy)
-            lo, hi = np.maximum(lo, rlo), np.minimum(hi, rhi)
-        if np.any(lo > hi):
+        clipped = _clip_to_region(region, free_lo, free_hi, R, s_xy)
+        if clipped is None:
             continue
+        lo, hi = clipped
         for f in tgt.followers:
             a, a2 = float(f.a[0]), float(f.a_next[0])
             const = R.T @ (f.a_stance[:2] * s_xy + f.c0[:2] + a * s_xy + a2 * s_xy - s_xy)
@@ -586,6 +582,17 @@ def _solve_pair(xi, d, c, n, n2, a, a2, const, tau_nom, tau_lo, tau_hi, lo, hi, 
     u = np.array([xs[0][0][0], xs[1][0][0]])
     v = np.array([xs[0][1][0], xs[1][1][0]])
     return u, v, best_tau, float(f[0])
+
+
+def _clip_to_region(region, lo, hi, R, s_xy):
+    """The stance-frame box ``[lo, hi]`` intersected with ``region`` (the floor: the box
+    itself), or ``None`` if nothing is left."""
+    if not region.floor:
+        rlo, rhi = _region_in_stance_frame(region, R, s_xy)
+        lo, hi = np.maximum(lo, rlo), np.minimum(hi, rhi)
+    else:
+        lo, hi = lo.copy(), hi.copy()
+    return None if np.any(lo > hi) else (lo, hi)
 
 
 def _region_in_stance_frame(region: Region, R: np.ndarray, s_xy: np.ndarray):
