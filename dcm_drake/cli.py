@@ -453,19 +453,7 @@ def cmd_walk(args) -> int:
     summary.update(scenario=scenario.name, generator=s.generator, fall_time=result.fall_time,
                    fall_cause=result.fall_cause, simulated_time=float(result.logs["dcm"][0][-1])
                    if len(result.logs["dcm"][0]) else 0.0)
-    if args.out:
-        from dcm_drake.experiments.walk import write_summary
-
-        args.out.mkdir(parents=True, exist_ok=True)
-        write_summary(summary, args.out / "walk_summary.json")
-        out.wrote(args.out / "walk_summary.json")
-        (args.out / "scenario.yaml").write_text(dump_scenario(scenario))
-        out.wrote(args.out / "scenario.yaml")
-    if args.plots:
-        _walk_plots(result, setup, args.plots, out)
-    if args.log:
-        write_walk_log(result, args.log)
-        out.wrote(args.log)
+    _write_walk_outputs(args, out, result, setup, summary, scenario)
     print_walk_summary(summary, f"{scenario.name}, {s.generator}")
     out.print_written()
     status = EXIT_FELL if summary["fell"] else EXIT_OK
@@ -477,6 +465,26 @@ def cmd_walk(args) -> int:
         except KeyboardInterrupt:
             out.result("stopped")
     return status
+
+
+def _write_walk_outputs(args, out: _Output, result, setup, summary: dict, scenario=None) -> None:
+    """``--out`` (walk_summary.json, and scenario.yaml for a scenario), ``--plots``, ``--log``."""
+    if args.out:
+        from dcm_drake.experiments.walk import write_summary
+
+        args.out.mkdir(parents=True, exist_ok=True)
+        write_summary(summary, args.out / "walk_summary.json")
+        out.wrote(args.out / "walk_summary.json")
+        if scenario is not None:
+            from dcm_drake.scenario import dump_scenario
+
+            (args.out / "scenario.yaml").write_text(dump_scenario(scenario))
+            out.wrote(args.out / "scenario.yaml")
+    if args.plots:
+        _walk_plots(result, setup, args.plots, out)
+    if args.log:
+        write_walk_log(result, args.log)
+        out.wrote(args.log)
 
 
 def _walk_steered(args, setup, out: _Output) -> int:
@@ -500,17 +508,7 @@ def _walk_steered(args, setup, out: _Output) -> int:
     summary = dict(result.summary)
     summary.update(scenario=f"{setup.name} (steered)", generator=s.generator,
                    simulated_time=float(result.logs["dcm"][0][-1]) if len(result.logs["dcm"][0]) else 0.0)
-    if args.out:
-        from dcm_drake.experiments.walk import write_summary
-
-        args.out.mkdir(parents=True, exist_ok=True)
-        write_summary(summary, args.out / "walk_summary.json")
-        out.wrote(args.out / "walk_summary.json")
-    if args.plots:
-        _walk_plots(result, setup, args.plots, out)
-    if args.log:
-        write_walk_log(result, args.log)
-        out.wrote(args.log)
+    _write_walk_outputs(args, out, result, setup, summary)
     print_walk_summary(summary, f"{setup.name} steered, {s.generator}; stopped by {summary['stopped_by']}")
     out.print_written()
     return EXIT_FELL if summary["fell"] else EXIT_OK

@@ -252,6 +252,15 @@ def test_talos_visual_meshes_are_in_the_recording():
 # ----------------------------------------------------------------------------
 
 
+def _lowest_sphere_points(plant, inspector, foot, context) -> list:
+    """The lowest point of each collision sphere of ``foot``'s body, in its sole frame."""
+    X_SW = foot.sole_frame.CalcPoseInWorld(context).inverse()
+    X_WB = foot.body.EvalPoseInWorld(context)
+    return [X_SW.multiply(X_WB.multiply(inspector.GetPoseInFrame(g)).translation()
+                          - [0, 0, inspector.GetShape(g).radius()])
+            for g in plant.GetCollisionGeometriesForBody(foot.body)]
+
+
 def test_config_contact_points_become_the_contact_geometry(tmp_path):
     moved = [(f"    - [{x}, {y}, 0.0]", f"    - [{0.09 if x > 0 else -0.1}, {y}, 0.0]")
              for x in (0.11, -0.11) for y in (0.05, -0.05)]
@@ -266,13 +275,9 @@ def test_config_contact_points_become_the_contact_geometry(tmp_path):
     plant.SetPositions(context, standing_configuration(plant, model))
     inspector = sg.model_inspector()
     for foot in model.feet:
-        X_WS = foot.sole_frame.CalcPoseInWorld(context)
-        lowest = []
-        for g in plant.GetCollisionGeometriesForBody(foot.body):
-            shape = inspector.GetShape(g)
-            assert isinstance(shape, Sphere) and shape.radius() == pytest.approx(0.004)  # the model's replaced
-            X_WG = foot.body.EvalPoseInWorld(context).multiply(inspector.GetPoseInFrame(g))
-            lowest.append(X_WS.inverse().multiply(X_WG.translation() - [0, 0, shape.radius()]))
+        shapes = [inspector.GetShape(g) for g in plant.GetCollisionGeometriesForBody(foot.body)]
+        assert all(isinstance(x, Sphere) and x.radius() == pytest.approx(0.004) for x in shapes)  # the model's replaced
+        lowest = _lowest_sphere_points(plant, inspector, foot, context)
         np.testing.assert_allclose(sorted(map(tuple, lowest)), sorted(map(tuple, foot.contact_points)), atol=1e-12)
 
 
@@ -312,12 +317,7 @@ def test_g1_model_spheres_match_its_config():
     context = plant.CreateDefaultContext()
     inspector = sg.model_inspector()
     for foot in model.feet:
-        X_WS = foot.sole_frame.CalcPoseInWorld(context)
-        lowest = []
-        for g in plant.GetCollisionGeometriesForBody(foot.body):
-            shape = inspector.GetShape(g)
-            X_WG = foot.body.EvalPoseInWorld(context).multiply(inspector.GetPoseInFrame(g))
-            lowest.append(X_WS.inverse().multiply(X_WG.translation() - [0, 0, shape.radius()]))
+        lowest = _lowest_sphere_points(plant, inspector, foot, context)
         np.testing.assert_allclose(sorted(map(tuple, lowest)), sorted(map(tuple, foot.contact_points)), atol=1e-9)
 
 

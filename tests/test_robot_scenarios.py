@@ -235,16 +235,22 @@ def test_talos_walks_the_fig17_stairs(tmp_path):
     _accept(summary, 90.27, 11)
 
 
-@pytest.mark.slow
-def test_g1_draft_walks_after_the_readme_edits(tmp_path):
-    """robot init on G1, then the README's hand edit (a bent-knee nominal posture: no SRDF)."""
+def _robot_init_draft(tmp_path, name: str, urdf: str, srdf: str | None = None) -> Path:
+    """``dcm-walk robot init`` on an example-robot-data model (paths inside that package)."""
     require_example_robot_data()
     from importlib import metadata
 
     robots = Path(metadata.distribution("example-robot-data").locate_file(EXAMPLE_ROBOTS))
-    draft = tmp_path / "g1.yaml"
-    assert main(["robot", "init", str(robots / "g1_description/urdf/g1_29dof_rev_1_0.urdf"), "--out",
-                 str(draft)]) == 0
+    draft = tmp_path / f"{name}.yaml"
+    srdf_args = [] if srdf is None else ["--srdf", str(robots / srdf)]
+    assert main(["robot", "init", str(robots / urdf), *srdf_args, "--out", str(draft)]) == 0
+    return draft
+
+
+@pytest.mark.slow
+def test_g1_draft_walks_after_the_readme_edits(tmp_path):
+    """robot init on G1, then the README's hand edit (a bent-knee nominal posture: no SRDF)."""
+    draft = _robot_init_draft(tmp_path, "g1", "g1_description/urdf/g1_29dof_rev_1_0.urdf")
     text = draft.read_text()
     for side in ("left", "right"):
         for joint, angle in ((f"{side}_hip_pitch_joint", -0.35), (f"{side}_knee_joint", 0.7),
@@ -261,13 +267,7 @@ def test_g1_draft_walks_after_the_readme_edits(tmp_path):
 @pytest.mark.slow
 def test_talos_draft_walks_as_written(tmp_path):
     """robot init on Talos with its SRDF: no hand edit needed (README, "Your own robot")."""
-    require_example_robot_data()
-    from importlib import metadata
-
-    robots = Path(metadata.distribution("example-robot-data").locate_file(EXAMPLE_ROBOTS))
-    draft = tmp_path / "talos.yaml"
-    assert main(["robot", "init", str(robots / "talos_data/robots/talos_reduced.urdf"), "--srdf",
-                 str(robots / "talos_data/srdf/talos.srdf"), "--out", str(draft)]) == 0
+    draft = _robot_init_draft(tmp_path, "talos", "talos_data/robots/talos_reduced.urdf", "talos_data/srdf/talos.srdf")
     status, summary = _walk_cli(tmp_path, "flat", "--robot", str(draft), "--set", "plan.n_steps=6",
                                 "--set", "plan.step_length=0.2")
     assert status == 0
