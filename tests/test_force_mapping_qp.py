@@ -32,10 +32,9 @@ def solve(robot, f_ext, *, mu=None, support=None, ecmp=None):
                                0.0, np.inf)
     qp.GetInputPort("support").FixValue(ctx, support)
     qp.GetInputPort("swing_reference").FixValue(ctx, None)
-    xd = qp.EvalUniquePeriodicDiscreteUpdate(ctx).get_vector().value()
-    nu = model.nu
-    return dict(tau=xd[:nu], f_left=xd[nu:nu + 3], f_right=xd[nu + 3:nu + 6], failures=xd[nu + 6], ok=xd[nu + 8],
-                qp=qp, model=model)
+    xd = qp.EvalUniquePeriodicDiscreteUpdate(ctx)  # groups: torques, planned forces, status
+    tau, forces, status = (xd.get_vector(i).value() for i in range(3))
+    return dict(tau=tau, f_left=forces[:3], f_right=forces[3:], failures=status[0], ok=status[2], qp=qp, model=model)
 
 
 def test_friction_pyramid_edges_lie_on_the_cone():

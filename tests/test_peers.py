@@ -29,8 +29,8 @@ def ours(robot, support):
     qp.GetInputPort("com_position").FixValue(ctx, robot["com"])
     qp.GetInputPort("support").FixValue(ctx, support)
     qp.GetInputPort("swing_reference").FixValue(ctx, None)
-    xd = qp.EvalUniquePeriodicDiscreteUpdate(ctx).get_vector().value()
-    return xd[:robot["model"].nu], qp.gather(ctx)
+    tau = qp.EvalUniquePeriodicDiscreteUpdate(ctx).get_vector(0).value()  # the torque group
+    return tau, qp.gather(ctx)
 
 
 def stance(plan):

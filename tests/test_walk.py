@@ -85,6 +85,22 @@ def test_planned_foot_forces_continuous_for_cds_jump_for_disc():
     assert jumps["disc"] > 5 * jumps["cds"]
 
 
+def test_measured_foot_forces_carry_the_weight_when_standing():
+    """The contact sensor against Newton: standing at rest, the feet's measured vertical
+    forces sum to m g, the horizontal ones to 0, and no other body touches the ground."""
+    plan = straight_walk(1, 0.3, 0.19)
+    result = run_walk(plan, WalkSettings(start_time=math.inf), duration=0.6, progress=False)
+    t, f = result.logs["foot_forces"]
+    _, others = result.logs["non_foot_contacts"]
+    settled = f[t >= 0.4]
+    weight = result.walk.mass * 9.81
+    assert np.abs(settled[:, 2] + settled[:, 5] - weight).max() < 0.01 * weight
+    assert np.abs(settled[:, [0, 3]].sum(axis=1)).max() < 0.01 * weight
+    assert np.abs(settled[:, [1, 4]].sum(axis=1)).max() < 0.01 * weight
+    assert settled[:, 2].min() > 0.3 * weight and settled[:, 5].min() > 0.3 * weight  # both feet carry
+    assert np.all(others == 0)
+
+
 @pytest.mark.slow
 def test_standing_still_for_5_s_drifts_less_than_1_cm():
     plan = straight_walk(1, 0.3, 0.19)

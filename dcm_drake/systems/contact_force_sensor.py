@@ -28,20 +28,24 @@ class ContactForceSensor(LeafSystem):
         self.DeclareVectorOutputPort("non_foot_contacts", 1, lambda c, y: y.SetAtIndex(0, self._sums.Eval(c)[6]))
 
     def _calc_sums(self, context, value):
-        """Forces on the feet (6) and the number of other robot bodies in contact (1)."""
+        """Forces on the feet (6) and the number of other robot bodies in contact (1), summed
+        in Python floats (a pair's force is one Eigen-to-list conversion)."""
         results = self._results.Eval(context)
-        out = np.zeros(7)
-        touching = set()
+        lx = ly = lz = rx = ry = rz = 0.0
+        touching = None
         left, right, robot = self._left, self._right, self._robot
         for i in range(results.num_point_pair_contacts()):
             info = results.point_pair_contact_info(i)
-            force = info.contact_force()  # on body B, from body A
+            fx, fy, fz = info.contact_force().tolist()  # on body B, from body A
             for index, sign in ((int(info.bodyB_index()), 1.0), (int(info.bodyA_index()), -1.0)):
                 if index == left:
-                    out[:3] += sign * force
+                    lx += sign * fx
+                    ly += sign * fy
+                    lz += sign * fz
                 elif index == right:
-                    out[3:6] += sign * force
+                    rx += sign * fx
+                    ry += sign * fy
+                    rz += sign * fz
                 elif index in robot:
-                    touching.add(index)
-        out[6] = len(touching)
-        value.set_value(out)
+                    touching = {index} if touching is None else touching | {index}
+        value.set_value(np.array([lx, ly, lz, rx, ry, rz, 0.0 if touching is None else float(len(touching))]))

@@ -107,21 +107,16 @@ class ForceMappingQP(LeafSystem):
         self._swing = self.DeclareAbstractInputPort("swing_reference", AbstractValue.Make(None))
         self._toe_off = self.DeclareVectorInputPort("toe_off", 3)  # optional: [active, rear side sign, step]
         self._nu = nu
-        self._xd = self.DeclareDiscreteState(nu + 6 + STATUS_SIZE)
-        self.DeclareStateOutputPort("controller_state", self._xd)
-        self.DeclareVectorOutputPort("actuation", nu, lambda c, y: y.SetFromVector(self._xd_value(c)[:nu]),
-                                     prerequisites_of_calc={self.xd_ticket()})
-        self.DeclareVectorOutputPort("contact_forces_planned", 6,
-                                     lambda c, y: y.SetFromVector(self._xd_value(c)[nu:nu + 6]),
-                                     prerequisites_of_calc={self.xd_ticket()})
-        self.DeclareVectorOutputPort("qp_status", STATUS_SIZE,
-                                     lambda c, y: y.SetFromVector(self._xd_value(c)[nu + 6:]),
-                                     prerequisites_of_calc={self.xd_ticket()})
+        # Three discrete-state groups, each a state output port (computed in C++: no Python
+        # call when the plant or a logger reads them).
+        self._tau = self.DeclareDiscreteState(nu)
+        self._forces = self.DeclareDiscreteState(6)
+        self._status = self.DeclareDiscreteState(STATUS_SIZE)
+        self.DeclareStateOutputPort("actuation", self._tau)
+        self.DeclareStateOutputPort("contact_forces_planned", self._forces)
+        self.DeclareStateOutputPort("qp_status", self._status)
         self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
         self.DeclareInitializationDiscreteUpdateEvent(self._update)
-
-    def _xd_value(self, context):
-        return context.get_discrete_state(self._xd).value()
 
     # ---- one tick ------------------------------------------------------------------------
     def gather(self, context) -> QpInput:
@@ -213,13 +208,13 @@ class ForceMappingQP(LeafSystem):
         t = time.perf_counter()
         sol = program.backend.solve(program)
         solve_ms = 1e3 * (time.perf_counter() - t)
-        if sol is not None and not np.all(np.isfinite(sol)):
+        if sol is not None and not np.isfinite(sol).all():
             sol = None
         return qp, sol, program, solve_ms
 
     def _update(self, context, discrete_state):
-        previous = self._xd_value(context)
-        nu = self._nu
+        previous = context.get_discrete_state(self._tau).value()
+        status = context.get_discrete_state(self._status).value().copy()
         t0 = time.perf_counter()
         ok = False
         solve_ms = 0.0
@@ -229,22 +224,22 @@ class ForceMappingQP(LeafSystem):
         except RuntimeError:
             ok = False
         elapsed_ms = 1e3 * (time.perf_counter() - t0)
-        out = previous.copy()
+        limit = self.limits.torque_limits
         if ok:
-            out[:nu] = np.clip(qp.torques(sol), -self.limits.torque_limits, self.limits.torque_limits)
-            out[nu:nu + 6] = 0.0
+            discrete_state.set_value(self._tau, np.clip(qp.torques(sol), -limit, limit))
+            forces = np.zeros(6)
             for i, rows in qp.Q_feet.items():
-                out[nu + 3 * i: nu + 3 * i + 3] = rows @ sol[program.layout.rho(i)]
+                forces[3 * i:3 * i + 3] = rows @ sol[program.layout.rho(i)]
+            discrete_state.set_value(self._forces, forces)
         else:
-            # Safe fallback: hold the previous torques, damp the joints.
+            # Safe fallback: hold the previous torques, damp the joints (the planned forces
+            # keep their last values).
             v = self._state.Eval(context)[self._plant.num_positions():]
-            out[:nu] = np.clip(previous[:nu] - self.fallback_damping * v[self._actuated_v],
-                               -self.limits.torque_limits, self.limits.torque_limits)
-            out[nu + 6] += 1.0
-        out[nu + 7] = elapsed_ms
-        out[nu + 8] = 1.0 if ok else 0.0
-        out[nu + 9] = solve_ms
-        discrete_state.set_value(self._xd, out)
+            discrete_state.set_value(self._tau, np.clip(previous - self.fallback_damping * v[self._actuated_v],
+                                                        -limit, limit))
+            status[0] += 1.0
+        status[1:] = elapsed_ms, 1.0 if ok else 0.0, solve_ms
+        discrete_state.set_value(self._status, status)
         return EventStatus.Succeeded()
 
 

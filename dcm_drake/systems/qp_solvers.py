@@ -157,17 +157,24 @@ class DaqpBackend:
         self.n_eq = sum(b.evaluator().num_constraints() for b in program.equalities)
         self.tolerance = tolerance
         self.model = None
+        self._buffers = None  # (A, upper, lower), rewritten every tick before DAQP's update reads them
 
     def solve(self, program) -> np.ndarray | None:
         H, g, A_eq, b_eq, C, l, u, lb, ub = program_data(program)
         p = self.perm
-        A = np.vstack([A_eq, C])
+        n_b, n_eq = len(ub), len(b_eq)
+        if self._buffers is None:  # DAQP's rows: the bounds, the equalities, the inequalities
+            self._buffers = (np.empty((n_eq + len(l), program.n)), np.empty(n_b + n_eq + len(l)),
+                             np.empty(n_b + n_eq + len(l)))
+        A, bu, bl = self._buffers
+        A[:n_eq] = A_eq
+        A[n_eq:] = C
+        bu[:n_b], bu[n_b:n_b + n_eq], bu[n_b + n_eq:] = ub, b_eq, u
+        bl[:n_b], bl[n_b:n_b + n_eq], bl[n_b + n_eq:] = lb, b_eq, l
         if p is None:
             Hp, gp = H, g
         else:
             Hp, gp, A = H[np.ix_(p, p)], g[p], A[:, p]
-        bu = np.concatenate([ub, b_eq, u])
-        bl = np.concatenate([lb, b_eq, l])
         if self.model is None:
             sense = np.zeros(len(bu), dtype=np.intc)
             sense[len(ub):len(ub) + self.n_eq] = 5  # equalities: active and immutable
