@@ -164,9 +164,16 @@ def rotation_error(R_desired: np.ndarray, R: np.ndarray) -> np.ndarray:
 
     Accurate over the whole range: near 0 from the skew part, near pi (where the skew
     part vanishes) from the symmetric part, whose largest column is the axis."""
-    E = R_desired @ R.T
-    (e00, e01, e02), (e10, e11, e12), (e20, e21, e22) = E.tolist()
-    wx, wy, wz = e21 - e12, e02 - e20, e10 - e01
+    # E = R_d R^T in Python floats (E_ij = row i of R_d . row j of R): nine 3-term sums
+    # cost less than a numpy product and its conversion.
+    (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = R_desired.tolist()
+    (b00, b01, b02), (b10, b11, b12), (b20, b21, b22) = R.tolist()
+    e00 = a00 * b00 + a01 * b01 + a02 * b02
+    e11 = a10 * b10 + a11 * b11 + a12 * b12
+    e22 = a20 * b20 + a21 * b21 + a22 * b22
+    wx = (a20 * b10 + a21 * b11 + a22 * b12) - (a10 * b20 + a11 * b21 + a12 * b22)  # e21 - e12
+    wy = (a00 * b20 + a01 * b21 + a02 * b22) - (a20 * b00 + a21 * b01 + a22 * b02)  # e02 - e20
+    wz = (a10 * b00 + a11 * b01 + a12 * b02) - (a00 * b10 + a01 * b11 + a02 * b12)  # e10 - e01
     c = max(-1.0, min(1.0, 0.5 * (e00 + e11 + e22 - 1.0)))
     s = 0.5 * math.sqrt(wx * wx + wy * wy + wz * wz)  # sin(angle) >= 0
     angle = math.atan2(s, c)
@@ -177,6 +184,7 @@ def rotation_error(R_desired: np.ndarray, R: np.ndarray) -> np.ndarray:
         return np.array([k * wx, k * wy, k * wz])
     # Near pi: E + E^T = 2 cos I + 2 (1 - cos) a a^T.
     w = np.array([wx, wy, wz])
+    E = np.asarray(R_desired) @ np.asarray(R).T
     S = 0.5 * (E + E.T) - c * np.eye(3)
     k = int(np.argmax(np.diag(S)))
     axis = S[:, k] / math.sqrt(max(S[k, k], 1e-300))
@@ -198,28 +206,35 @@ class QpLayout:
     rho_per_foot: tuple[int, ...]  # force variables of every foot, in contact or not
     contact_feet: tuple[int, ...]
 
+    def __post_init__(self):
+        # The slices, computed once (the layout is immutable; the QP reads them every tick).
+        slices, start = {}, 0
+        for i in self.contact_feet:
+            slices[i] = slice(start, start + self.rho_per_foot[i])
+            start += self.rho_per_foot[i]
+        object.__setattr__(self, "_rho_slices", slices)
+        object.__setattr__(self, "_n_rho", start)
+
     @property
     def n_rho(self) -> int:
-        return sum(self.rho_per_foot[i] for i in self.contact_feet)
+        return self._n_rho
 
     @property
     def n(self) -> int:
-        return self.nv + self.n_rho
+        return self.nv + self._n_rho
 
     @property
     def vdot(self) -> slice:
-        return slice(self.n_rho, self.n)
+        return slice(self._n_rho, self.n)
 
     def rho(self, foot: int | None = None) -> slice:
         """The force variables of ``foot`` (which must be in contact), or all of them."""
         if foot is None:
-            return slice(0, self.n_rho)
-        start = 0
-        for i in self.contact_feet:
-            if i == foot:
-                return slice(start, start + self.rho_per_foot[i])
-            start += self.rho_per_foot[i]
-        raise ValueError(f"foot {foot} is not in contact in this layout")
+            return slice(0, self._n_rho)
+        sl = self._rho_slices.get(foot)
+        if sl is None:
+            raise ValueError(f"foot {foot} is not in contact in this layout")
+        return sl
 
 
 @dataclass

@@ -27,7 +27,7 @@ class CentroidalStateEstimator(LeafSystem):
         self.b = float(b)
         self._state = self.DeclareVectorInputPort("plant_state", plant.num_positions() + plant.num_velocities())
         self._com_cache = self.DeclareCacheEntry(
-            "com", ValueProducer(allocate=lambda: AbstractValue.Make(np.zeros((2, 3))), calc=self._calc_com),
+            "com", ValueProducer(allocate=lambda: AbstractValue.Make((np.zeros(3), np.zeros(3))), calc=self._calc_com),
             prerequisites_of_calc={self.input_port_ticket(self._state.get_index())})
         self.DeclareVectorOutputPort("com_position", 3, lambda c, y: y.SetFromVector(self._com_cache.Eval(c)[0]))
         self.DeclareVectorOutputPort("com_velocity", 3, lambda c, y: y.SetFromVector(self._com_cache.Eval(c)[1]))
@@ -38,4 +38,4 @@ class CentroidalStateEstimator(LeafSystem):
         self._plant.SetPositionsAndVelocities(self._context, self._state.Eval(context))
         com = self._plant.CalcCenterOfMassPositionInWorld(self._context, self._instances)
         vcom = self._plant.CalcCenterOfMassTranslationalVelocityInWorld(self._context, self._instances)
-        value.set_value(np.vstack([com, vcom]))
+        value.set_value((com, vcom))
