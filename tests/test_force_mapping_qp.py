@@ -260,3 +260,44 @@ def test_floating_base_orientation_task_is_drakes_jacobian(robot):
     np.testing.assert_allclose(free[1], bias, atol=1e-12)
     np.testing.assert_allclose(plant.GetVelocities(ctx)[free[2]],
                                frame.CalcSpatialVelocityInWorld(ctx).rotational(), atol=1e-12)
+
+
+@pytest.mark.parametrize("offset", [1e-3, -1e-3])
+def test_landed_foot_above_its_foothold_is_drawn_down(robot, offset):
+    """In a double support, the foot that has just landed but hovers ``offset`` above its
+    foothold gets the vertical sole acceleration -K_td * offset (Drake's Jacobian and bias of
+    the solution's accelerations; the robot at rest); a foot in the ground (offset < 0) and
+    the other foot are held still, as every stance sole."""
+    import dataclasses
+
+    from pydrake.multibody.tree import JacobianWrtVariable
+
+    from dcm_drake.core.footstep_plan import Side
+    from dcm_drake.core.force_mapping import TaskGains
+
+    plant, model, plan = robot["plant"], robot["model"], robot["plan"]
+    gains = TaskGains()
+    qp = ForceMappingQP(plant, model, plan.foot, gains=gains, tolerance=1e-9)
+    ctx = qp.CreateDefaultContext()
+    x = np.concatenate([robot["q0"], np.zeros(model.nv)])
+    left = dataclasses.replace(plan.initial_left, position=plan.initial_left.position - [0.0, 0.0, offset])
+    support = SupportState(Phase.DOUBLE_SUPPORT, 1, left, plan.initial_right, True, True, None, None, 0.0, 0.2,
+                           landed_side=Side.LEFT)
+    for name, value in (("plant_state", x), ("force_external_desired", np.array([0.0, 0.0, robot["mass"] * G])),
+                        ("ecmp_desired", 0.5 * (plan.initial_left.position + plan.initial_right.position)),
+                        ("com_position", robot["com"]), ("swing_reference", None), ("support", support)):
+        qp.GetInputPort(name).FixValue(ctx, value)
+    _, sol, program, _ = qp.solve(ctx)
+    assert sol is not None
+    pc = plant.CreateDefaultContext()
+    plant.SetPositionsAndVelocities(pc, x)
+    world, kV = plant.world_frame(), JacobianWrtVariable.kV
+    vdot = sol[program.layout.vdot]
+    accelerations = []
+    for foot in model.feet:
+        J = plant.CalcJacobianSpatialVelocity(pc, kV, foot.sole_frame, np.zeros(3), world, world)
+        bias = plant.CalcBiasSpatialAcceleration(pc, kV, foot.sole_frame, np.zeros(3), world, world).get_coeffs()
+        accelerations.append(J @ vdot + bias)
+    expected_z = -gains.touchdown_kp * offset if offset > 0 else 0.0
+    np.testing.assert_allclose(accelerations[0], [0.0, 0.0, 0.0, 0.0, 0.0, expected_z], atol=1e-6)
+    np.testing.assert_allclose(accelerations[1], np.zeros(6), atol=1e-6)

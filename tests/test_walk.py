@@ -35,6 +35,11 @@ def assert_flat_cds_tracking(s):
     assert s["dcm_error_max"] < 1.5e-2
     assert s["foothold_error_max"] < 1e-3
     assert s["final_position_error"] < 1e-2
+    # The landing foot takes its load without a step: the largest one-tick change of a
+    # measured vertical foot force stays below 15 % of the weight (103 N; measured 51 N
+    # on 3 and 10 steps; 183 N when a landing foot that stops 0.12 mm short of the
+    # ground is held there instead of drawn down, TaskGains.touchdown_kp).
+    assert s["max_foot_force_jump_N"] < 103.0
 
 
 def fig9_plan_for_robot():

@@ -93,6 +93,9 @@ class TaskGains:
     posture_kd: float = 15.0
     angular_momentum_kd: float = 2.0  # L_dot_d = -K_L L  [1/s]
     contact_kd: float = 20.0  # stance sole: J v_dot + Jdot v = -K_c V  [1/s]
+    # A sole in contact by the plan but above its foothold (a landing foot that stopped
+    # short of the ground) is drawn down: its vertical row gets -K_td (z - z_foothold) [1/s^2].
+    touchdown_kp: float = 5000.0
 
     def __post_init__(self):
         _require_nonnegative_fields(self)
@@ -116,6 +119,7 @@ class FootState:
     contact_points: np.ndarray | None = None  # (n, 3) sole frame, needed for toe-off
     mu: float = 1.0
     n_edges: int = 4
+    height_above_foothold: float = 0.0  # sole origin z minus its foothold's z [m] (< 0: in the ground)
 
 
 @dataclass
@@ -406,6 +410,8 @@ def assemble(data: QpInput, layout: QpLayout, limits: QpLimits, weights: QpWeigh
             A_eq[rows, nr:] = foot.J
             np.multiply(foot.velocity, -gains.contact_kd, out=b_eq[rows])
             b_eq[rows] -= foot.Jdot_v
+            if foot.height_above_foothold > 0.0:
+                b_eq[rows.stop - 1] -= gains.touchdown_kp * foot.height_above_foothold
             np.matmul(foot.J.T, W, out=D[:, sl])
         force_rows[i] = force_W
         # Eq. (54), the sum of the contact forces against F_ext,d of (34), and the
