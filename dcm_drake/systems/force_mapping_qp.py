@@ -6,11 +6,12 @@ plant model, updates the constraint and cost coefficients
 (:mod:`dcm_drake.core.force_mapping` assembles the numbers: accelerations and contact
 forces are the variables, the torques follow from the actuated rows of the equations of
 motion) and solves it with the chosen backend (:mod:`dcm_drake.systems.qp_solvers`:
-ProxQP with a persistent, warm-started workspace by default; Drake's OSQP or Clarabel).
-The torques are discrete state, so the actuation output is zero-order held between
-ticks (no direct feedthrough). A tick whose solve fails does not stop the simulation:
-the previous torques are applied with joint damping, and the failure is counted in the
-``qp_status`` output.
+DAQP with a persistent workspace, warm-started from the last working set, by default;
+ProxQP; Drake's OSQP or Clarabel). The torques, the planned contact forces and the status
+are discrete state, each group a state output port (read in C++, no Python call): the
+actuation is zero-order held between ticks (no direct feedthrough). A tick whose solve
+fails does not stop the simulation: the previous torques are applied with joint damping,
+and the failure is counted in the ``qp_status`` output.
 """
 
 from __future__ import annotations
