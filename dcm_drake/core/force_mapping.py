@@ -93,8 +93,8 @@ class TaskGains:
     posture_kd: float = 15.0
     angular_momentum_kd: float = 2.0  # L_dot_d = -K_L L  [1/s]
     contact_kd: float = 20.0  # stance sole: J v_dot + Jdot v = -K_c V  [1/s]
-    # A sole in contact by the plan but above its foothold (a landing foot that stopped
-    # short of the ground) is drawn down: its vertical row gets -K_td (z - z_foothold) [1/s^2].
+    # In a double support, the foot that has just landed but stopped short of the ground
+    # is drawn down: its vertical contact row gets -K_td * FootState.touchdown_gap [1/s^2].
     touchdown_kp: float = 5000.0
 
     def __post_init__(self):
@@ -119,7 +119,7 @@ class FootState:
     contact_points: np.ndarray | None = None  # (n, 3) sole frame, needed for toe-off
     mu: float = 1.0
     n_edges: int = 4
-    height_above_foothold: float = 0.0  # sole origin z minus its foothold's z [m] (< 0: in the ground)
+    touchdown_gap: float = 0.0  # the foot that has just landed: sole z minus its foothold's z [m]; 0 otherwise
 
 
 @dataclass
@@ -410,8 +410,8 @@ def assemble(data: QpInput, layout: QpLayout, limits: QpLimits, weights: QpWeigh
             A_eq[rows, nr:] = foot.J
             np.multiply(foot.velocity, -gains.contact_kd, out=b_eq[rows])
             b_eq[rows] -= foot.Jdot_v
-            if foot.height_above_foothold > 0.0:
-                b_eq[rows.stop - 1] -= gains.touchdown_kp * foot.height_above_foothold
+            if foot.touchdown_gap > 0.0:  # above the ground: drawn down (below it, it has landed)
+                b_eq[rows.stop - 1] -= gains.touchdown_kp * foot.touchdown_gap
             np.matmul(foot.J.T, W, out=D[:, sl])
         force_rows[i] = force_W
         # Eq. (54), the sum of the contact forces against F_ext,d of (34), and the

@@ -32,7 +32,7 @@ class ContactForceSensor(LeafSystem):
         in Python floats (a pair's force is one Eigen-to-list conversion)."""
         results = self._results.Eval(context)
         lx = ly = lz = rx = ry = rz = 0.0
-        touching = None
+        touching = set()
         left, right, robot = self._left, self._right, self._robot
         for i in range(results.num_point_pair_contacts()):
             info = results.point_pair_contact_info(i)
@@ -47,5 +47,5 @@ class ContactForceSensor(LeafSystem):
                     ry += sign * fy
                     rz += sign * fz
                 elif index in robot:
-                    touching = {index} if touching is None else touching | {index}
-        value.set_value(np.array([lx, ly, lz, rx, ry, rz, 0.0 if touching is None else float(len(touching))]))
+                    touching.add(index)
+        value.set_value(np.array([lx, ly, lz, rx, ry, rz, float(len(touching))]))

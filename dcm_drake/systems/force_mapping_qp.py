@@ -135,22 +135,19 @@ class ForceMappingQP(LeafSystem):
             toe = self._toe_off.Eval(context)
             if toe[0] == 1.0:
                 toe_off_side = 0 if toe[1] > 0 else 1
-        landed = None
-        if support.phase is Phase.DOUBLE_SUPPORT and support.landed_side is not None:
-            landed = 0 if support.landed_side is Side.LEFT else 1
+        landed = support.landed_side if support.phase is Phase.DOUBLE_SUPPORT else None
+        landed_index = None if landed is None else (0 if landed is Side.LEFT else 1)
         feet = []
         for i, (foot, contact) in enumerate(zip(model.feet, in_contact)):
             frame = foot.sole_frame
             J = plant.CalcJacobianSpatialVelocity(ctx, kV, frame, origin, world, world)
             Jdv = plant.CalcBiasSpatialAcceleration(ctx, kV, frame, origin, world, world).get_coeffs()
             X = frame.CalcPoseInWorld(ctx).GetAsMatrix34()
-            height = 0.0  # above the foothold: only the foot that has just landed is drawn down
-            if i == landed:
-                height = float(X[2, 3]) - float((support.left if i == 0 else support.right).position[2])
+            gap = float(X[2, 3]) - float(support.foot(landed).position[2]) if i == landed_index else 0.0
             feet.append(FootState(contact, X[:, :3], X[:, 3], J, Jdv, J @ v,
                                   self._wrench_bases[i], toe_off=contact and toe_off_side == i,
                                   contact_points=foot.contact_points, mu=self.mu, n_edges=self._n_edges,
-                                  height_above_foothold=height))
+                                  touchdown_gap=gap))
         com = self._com.Eval(context)
         L = plant.CalcSpatialMomentumInWorldAboutPoint(ctx, self._instances, com).rotational()
         R_d = self._heading(support)
