@@ -66,9 +66,11 @@ def test_observer_step_is_the_first_order_lag_of_its_bandwidth():
 def test_known_force_moves_the_contact_ecmp_by_eq10_and_not_the_dcm():
     """Standing, 30 N lateral on the torso, known: the eCMP of the contact forces the plant
     reports (eq. 10 applied to them) moves by b^2 F / m, and the DCM stays (eq. 9 with the
-    VRP of the total force): under 1 mm from its reference."""
+    VRP of the total force): under 1 mm from its reference. (The wrench balance alone: the
+    plan's lean into the force is off here; with it, tests/test_lean.py.)"""
     force = (0.0, 30.0, 0.0)
-    result = run_walk(STAND, STANDING, duration=2.0, progress=False, pushes=[Push(1.0, 5.0, force, known=True)])
+    no_lean = WalkSettings(start_time=100.0, external_force_lean_time_constant=0.0)
+    result = run_walk(STAND, no_lean, duration=2.0, progress=False, pushes=[Push(1.0, 5.0, force, known=True)])
     walk, logs = result.walk, result.logs
     t, f = logs["foot_forces"]
     _, com = logs["com"]

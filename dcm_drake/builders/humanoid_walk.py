@@ -43,7 +43,7 @@ from dcm_drake.robots.plant_setup import add_robot
 from dcm_drake.robots.standing import standing_configuration_ik
 from dcm_drake.systems.centroidal_state_estimator import CentroidalStateEstimator
 from dcm_drake.systems.dcm_controller import DcmController
-from dcm_drake.systems.dcm_trajectory_generator import DcmTrajectoryGenerator
+from dcm_drake.systems.dcm_trajectory_generator import DcmTrajectoryGenerator, Lean
 from dcm_drake.systems.external_wrench_observer import ExternalWrenchObserver
 from dcm_drake.systems.foot_switch import FootSwitch
 from dcm_drake.systems.footstep_source import FootstepSource
@@ -292,8 +292,11 @@ def build_humanoid_walk(plan: FootstepPlan, robot: RobotConfig | None = None,
     sm = builder.AddNamedSystem("walking_state_machine", WalkingStateMachine(
         plan, s.control_period, s.n_preview, s.start_time, follow_plan_in_single_support=s.step_adjustment,
         touchdown=touchdown))
+    lean = None  # the plan leans into the known forces (eq. 10): only when one is known
+    if any(p.known for p in pushes) and s.external_force_lean_time_constant > 0.0:
+        lean = Lean((1.0 + s.mass_estimate_error) * mass, s.external_force_lean_time_constant, s.control_period)
     gen = builder.AddNamedSystem("dcm_trajectory_generator", DcmTrajectoryGenerator(s.generator, dz, s.controller_g,
-                                                                                  s.touchdown_detection))
+                                                                                  s.touchdown_detection, lean))
     check_generator_for_plan(gen.generator, plan)
     estimator = builder.AddNamedSystem("centroidal_state_estimator",
                                        CentroidalStateEstimator(control_plant, control_instance, b))
@@ -343,9 +346,10 @@ def build_humanoid_walk(plan: FootstepPlan, robot: RobotConfig | None = None,
         knees = {1.0: control_model.left_foot.knee_q_index, -1.0: control_model.right_foot.knee_q_index}
         nx = control_plant.num_positions() + control_plant.num_velocities()
         toe = builder.AddNamedSystem("toe_off_switch", ToeOffSwitch(
-            plan.foot.length, plan.foot.width, knees, s.control_period, s.toe_off_knee_threshold, n_state=nx))
+            plan.foot.length, plan.foot.width, knees, s.control_period, s.toe_off_knee_threshold, n_state=nx,
+            external_force=(mass_hat, b) if told else None))
         projection = builder.AddNamedSystem("toe_off_ecmp_projection", ToeOffEcmpProjection(
-            plan.foot.length, plan.foot.width, mass_hat, dz, s.controller_g))
+            plan.foot.length, plan.foot.width, mass_hat, dz, s.controller_g, external_wrench=told))
         builder.Connect(sm.GetOutputPort("support"), toe.GetInputPort("support"))
         builder.Connect(gen.GetOutputPort("ecmp_desired"), toe.GetInputPort("ecmp_desired"))
         builder.Connect(state, toe.GetInputPort("plant_state"))
@@ -355,8 +359,10 @@ def build_humanoid_walk(plan: FootstepPlan, robot: RobotConfig | None = None,
         builder.Connect(toe.GetOutputPort("toe_off"), projection.GetInputPort("toe_off"))
         builder.Connect(toe.GetOutputPort("toe_off"), qp.GetInputPort("toe_off"))
         force = projection.GetOutputPort("force_external_desired")
+        ecmp_command = projection.GetOutputPort("ecmp_projected")
     else:
         force = controller.GetOutputPort("force_external_desired")
+        ecmp_command = controller.GetOutputPort("ecmp_command")
     if s.force_lag_k_f is not None:
         # ticks with the QP; starts at the standing force
         lag = perturbations["force_lag"] = builder.AddNamedSystem(
@@ -364,7 +370,10 @@ def build_humanoid_walk(plan: FootstepPlan, robot: RobotConfig | None = None,
         builder.Connect(force, lag.GetInputPort("force_command"))
         force = lag.GetOutputPort("force")
     builder.Connect(force, qp.GetInputPort("force_external_desired"))
-    builder.Connect(gen.GetOutputPort("ecmp_desired"), qp.GetInputPort("ecmp_desired"))
+    # The load share of a double support follows the eCMP the commanded force (34) acts
+    # through, not the nominal one: under a perturbation they differ by (1 + k_xi b) e (35),
+    # and a load split from the nominal eCMP would contradict the force's moment.
+    builder.Connect(ecmp_command, qp.GetInputPort("ecmp_desired"))
     builder.Connect(com_position, qp.GetInputPort("com_position"))
     builder.Connect(sm.GetOutputPort("support"), qp.GetInputPort("support"))
     builder.Connect(swing.GetOutputPort("swing_reference"), qp.GetInputPort("swing_reference"))
@@ -396,6 +405,12 @@ def build_humanoid_walk(plan: FootstepPlan, robot: RobotConfig | None = None,
     if told:
         external, told_wrench = _add_external_wrench(builder, s, pushes, plant, sensor, control_plant,
                                                      control_model, state, com_position, qp)
+    if lean is not None:
+        builder.Connect(external["known_external_wrench"].GetOutputPort("external_wrench"),
+                        gen.GetInputPort("external_wrench"))
+    if told and s.toe_off:  # the feet's eCMP in the toe-off support polygon (eq. 10)
+        builder.Connect(told_wrench, toe.GetInputPort("external_wrench"))
+        builder.Connect(told_wrench, projection.GetInputPort("external_wrench"))
 
     # The logs. vrp_desired, dcm, vrp_command and ecmp_command are derived afterwards
     # (DerivedLogs) from the ports named with "_": no Python call per tick for them.

@@ -53,6 +53,50 @@ def contact_ecmp(ecmp, force_known, mass: float, b: float) -> np.ndarray:
     return np.asarray(ecmp, dtype=float) + (b * b / mass) * np.asarray(force_known, dtype=float)
 
 
+def contact_force_ecmp(com, ecmp, force_desired, force_known) -> np.ndarray:
+    """Where the contact forces' line of action meets the height of ``ecmp``: the desired
+    external force ``force_desired`` (34) acts along ``x - ecmp`` through the CoM ``x``; of
+    it the contacts carry ``F_c = force_desired - force_known``, along the line
+    ``x - s F_c``, which meets ``z = ecmp_z`` at ``x - (x_z - ecmp_z) / F_c,z F_c``. For a
+    horizontal ``force_known`` this is :func:`contact_ecmp` (``+ b^2 f / m``, eq. 10); for
+    ``force_known = 0`` it is ``ecmp``. Needs ``F_c,z > 0`` (the feet push); otherwise
+    ``ecmp`` is returned."""
+    x = np.asarray(com, dtype=float)
+    e = np.asarray(ecmp, dtype=float)
+    fc = np.asarray(force_desired, dtype=float) - np.asarray(force_known, dtype=float)
+    if not fc[2] > 0.0:
+        return e.copy()
+    return x - ((x[2] - e[2]) / fc[2]) * fc
+
+
+def lean_vrp_shift(force_known, mass: float, b: float) -> np.ndarray:
+    """Where a sustained known force moves the VRP waypoints (eqs. 10, 11): the feet's eCMP
+    stays on the planned foot point ``r_c`` when the eCMP of the sum of the external forces
+    is ``r_c - b^2 f / m``, so the VRPs (and the DCM plan, which is affine in them with
+    weights summing to one) shift by ``-b^2 f / m``. Horizontal only: a vertical part
+    would change the planned CoM height by ``b^2 f_z / m`` (the feet carry it through the
+    wrench balance instead)."""
+    f = np.asarray(force_known, dtype=float)
+    k = -(b * b) / mass
+    return np.array([k * f[0], k * f[1], 0.0])
+
+
+def lean_step(shift, rate, target, time_constant: float, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """One period ``dt`` of the critically damped second-order filter that moves the plan's
+    VRP shift ``s`` towards ``target``: ``s'' = (target - s) / T^2 - 2 s' / T``, exact for a
+    target held over the period. Starting at rest, the lean's own VRP term ``s - b s'``
+    never pushes the feet's eCMP far past the force's shift (at ``T = 0.5 s``,
+    ``b = 0.29 s``: at most 1.09 times ``b^2 f / m``, against ``1 + b / T`` for a
+    first-order filter and an impulse for a jump). Returns ``(s, s')`` after ``dt``."""
+    w = 1.0 / time_constant
+    e = np.asarray(shift, dtype=float) - np.asarray(target, dtype=float)
+    v = np.asarray(rate, dtype=float)
+    decay = math.exp(-w * dt)
+    e_new = decay * ((1.0 + w * dt) * e + dt * v)
+    v_new = decay * (-w * w * dt * e + (1.0 - w * dt) * v)
+    return np.asarray(target, dtype=float) + e_new, v_new
+
+
 def foot_wrenches_about_com(foot_wrenches, sole_rotations, sole_positions, com) -> np.ndarray:
     """The sum of the measured foot wrenches (``foot_wrenches`` (12): each foot's
     ``[tau, f]`` in its sole frame about the sole origin) as one world wrench about ``com``."""

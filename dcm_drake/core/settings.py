@@ -44,6 +44,10 @@ class Payload:
 #: [rad/s] The external-wrench observer's default bandwidth (time constant 50 ms, five times
 #: the DCM loop's k_xi = 4 1/s; within 2 % of a step in ln(50) / 20 = 0.196 s).
 OBSERVER_BANDWIDTH = 20.0
+#: [s] The lean into a known force (WalkSettings.external_force_lean_time_constant): at 0.5 s
+#: the feet's eCMP moves at most 1.09 b^2 f / m when a force starts (core.external_wrench.lean_step)
+#: and is back within 13 % of the planned foot point 2 s later.
+LEAN_TIME_CONSTANT = 0.5
 
 
 @dataclass(frozen=True)
@@ -81,6 +85,9 @@ class WalkSettings:
     # estimate enters the QP's wrench balance as a known force does. Off: today's controller.
     external_force_observer: bool = False
     external_force_observer_bandwidth: float = OBSERVER_BANDWIDTH  # [rad/s] K: the estimate lags by 1 / K
+    # [s] The DCM plan leans into a known force (its VRPs move by -b^2 f / m, eq. 10) through a
+    # critically damped filter of this time constant (core.external_wrench.lean_step); 0: no lean.
+    external_force_lean_time_constant: float = LEAN_TIME_CONSTANT
     payloads: tuple[Payload, ...] = ()  # masses the simulated robot carries and the controller's model lacks
     sensors: SensorSettings | None = None  # simulated sensors (None: none; the controller reads the true state)
     estimator: str = "ground_truth"  # ground_truth | kinematic_imu (the state estimator on the sensors)
@@ -114,6 +121,10 @@ class WalkSettings:
                                     list(self.com_estimate_offset))
         if self.force_lag_k_f is not None:
             require_positive("WalkSettings.force_lag_k_f", self.force_lag_k_f)
+        require_finite("WalkSettings.external_force_lean_time_constant", self.external_force_lean_time_constant)
+        if self.external_force_lean_time_constant < 0.0:
+            raise InvalidInputError("WalkSettings.external_force_lean_time_constant", "must be >= 0 s (0: no lean)",
+                                    self.external_force_lean_time_constant)
         check_bandwidth("WalkSettings.external_force_observer_bandwidth", self.external_force_observer_bandwidth,
                         self.control_period)
         for i, p in enumerate(self.payloads):

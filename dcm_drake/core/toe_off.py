@@ -75,8 +75,17 @@ def project_into(polygon: np.ndarray, point) -> np.ndarray:
     return best
 
 
-def project_ecmp(ecmp, polygon: np.ndarray) -> np.ndarray:
-    """The commanded eCMP with its horizontal position projected into the TOSP (height kept)."""
+def project_ecmp(ecmp, polygon: np.ndarray, contact_shift=None) -> np.ndarray:
+    """The commanded eCMP with its horizontal position projected into the TOSP (height kept).
+
+    ``contact_shift``: where the feet's eCMP lies relative to ``ecmp`` when a known external
+    force ``f`` is among the forces the eCMP encodes (eq. 10: ``+ b^2 f / m``,
+    :func:`dcm_drake.core.external_wrench.contact_ecmp`): the feet's eCMP is what must lie
+    in the TOSP, so it is projected and the shift taken off again."""
     e = np.array(ecmp, dtype=float)
-    e[:2] = project_into(polygon, e[:2])
+    if contact_shift is None:
+        e[:2] = project_into(polygon, e[:2])
+        return e
+    d = np.asarray(contact_shift, dtype=float)[:2]
+    e[:2] = project_into(polygon, e[:2] + d) - d
     return e

@@ -249,6 +249,8 @@ def validate_scenario(s: Scenario, where: str = "scenario") -> None:
     if not ct.external_force_observer_bandwidth * ct.control_period < 1.0:
         c.fail("controller.external_force_observer_bandwidth", f"must be < 1 / controller.control_period = "
                f"{1.0 / ct.control_period:g} rad/s (a stable discrete observer)", ct.external_force_observer_bandwidth)
+    c.finite("controller.external_force_lean_time_constant", ct.external_force_lean_time_constant)
+    c.nonnegative("controller.external_force_lean_time_constant", ct.external_force_lean_time_constant, "s")
     # Simulation
     sim = s.simulation
     if sim.duration is not None:

@@ -193,7 +193,7 @@ TOUCHDOWN_DETECTION_DEFAULT = False
 Controller = _mirror(WalkSettings, "Controller", "The controller part of the walk settings", names=(
     "generator", "k_xi", "delta_z_vrp", "g", "n_preview", "control_period", "start_time", "swing_clearance",
     "swing_travel", "solver", "toe_off", "toe_off_knee_threshold", "external_force_observer",
-    "external_force_observer_bandwidth", "min_single_support_share",
+    "external_force_observer_bandwidth", "external_force_lean_time_constant", "min_single_support_share",
     "touchdown_velocity", "max_extension"),
     first=(("step_adjustment", bool, field(default=True)),
            # null: ground_truth with sensors !Ideal, kinematic_imu with any other sensors

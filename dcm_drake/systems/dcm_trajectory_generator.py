@@ -2,18 +2,34 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.systems.framework import LeafSystem, ValueProducer
+from pydrake.systems.framework import EventStatus, LeafSystem, ValueProducer
 
 from dcm_drake.core.dcm import GRAVITY
 from dcm_drake.core.dcm_spline import DcmSpline
+from dcm_drake.core.external_wrench import lean_step, lean_vrp_shift
 from dcm_drake.core.generators import make_generator
 from dcm_drake.core.immutable import identical
 from dcm_drake.core.preview import PreviewWindow
 from dcm_drake.core.touchdown import reanchored_double_support, single_support_reference
 from dcm_drake.core.walking_phases import Phase, phase_from_number
+from dcm_drake.errors import require_positive
 from dcm_drake.systems.walking_state_machine import SupportState, same_window
+
+
+@dataclass(frozen=True)
+class Lean:
+    """The DCM plan leans into a sustained known force (input ``external_wrench``, its
+    force): its VRPs move by ``-b^2 f / m`` (eq. 10, :func:`lean_vrp_shift`), through the
+    filter :func:`lean_step` of time constant ``time_constant`` [s], updated every
+    ``period`` [s]; ``mass`` [kg] the controller's."""
+
+    mass: float
+    time_constant: float
+    period: float
 
 
 class DcmTrajectoryGenerator(LeafSystem):
@@ -31,10 +47,13 @@ class DcmTrajectoryGenerator(LeafSystem):
     rewritten at every tick (it ticks with the plant), so both entries keep their value
     while their inputs are the same window and rest point (compared by value). In a stance the DCM
     rests ``delta_z_vrp`` above the midpoint of the feet.
+
+    With ``lean`` (:class:`Lean`) also the input ``external_wrench`` (6, the known wrench)
+    and the output ``vrp_shift``: the reference leans into the known force.
     """
 
     def __init__(self, generator: str = "cds", delta_z_vrp: float = 0.8, g: float = GRAVITY,
-                 touchdown_detection: bool = False):
+                 touchdown_detection: bool = False, lean: Lean | None = None):
         super().__init__()
         # Contact-driven phases: a late single support continues on the DCM dynamics, a
         # double support after an early or late touchdown starts from the single support's
@@ -58,6 +77,16 @@ class DcmTrajectoryGenerator(LeafSystem):
                                               calc=self._calc_sample),
             prerequisites_of_calc={self.all_sources_ticket()})
         b = self.generator.b
+        self.lean = lean
+        if lean is not None:  # declared only when asked: no port, state or event otherwise
+            require_positive("DcmTrajectoryGenerator.lean.mass", lean.mass)
+            require_positive("DcmTrajectoryGenerator.lean.time_constant", lean.time_constant)
+            require_positive("DcmTrajectoryGenerator.lean.period", lean.period)
+            self._wrench = self.DeclareVectorInputPort("external_wrench", 6)
+            self._lean = self.DeclareDiscreteState(6)  # the VRP shift and its rate
+            self.DeclarePeriodicDiscreteUpdateEvent(lean.period, 0.0, self._update_lean)
+            self.DeclareVectorOutputPort("vrp_shift", 3, lambda c, y: y.SetFromVector(
+                c.get_discrete_state(self._lean).value()[:3]), prerequisites_of_calc={self.xd_ticket()})
         dz = np.array([0.0, 0.0, self.delta_z_vrp])
         self.DeclareVectorOutputPort("dcm_desired", 3, lambda c, y: y.SetFromVector(self._sample.Eval(c)[0]))
         self.DeclareVectorOutputPort("dcm_velocity_desired", 3,
@@ -66,6 +95,14 @@ class DcmTrajectoryGenerator(LeafSystem):
                                      lambda c, y: y.SetFromVector(self._vrp(c, b)))
         self.DeclareVectorOutputPort("ecmp_desired", 3,
                                      lambda c, y: y.SetFromVector(self._vrp(c, b) - dz))
+
+    def _update_lean(self, context, discrete_state):
+        """The plan's VRP shift follows the known force's (eq. 10) through :func:`lean_step`."""
+        x = context.get_discrete_state(self._lean).value()
+        target = lean_vrp_shift(self._wrench.Eval(context)[3:], self.lean.mass, self.generator.b)
+        shift, rate = lean_step(x[:3], x[3:], target, self.lean.time_constant, self.lean.period)
+        discrete_state.set_value(self._lean, np.concatenate([shift, rate]))
+        return EventStatus.Succeeded()
 
     def _vrp(self, context, b):
         s = self._sample.Eval(context)
@@ -136,4 +173,10 @@ class DcmTrajectoryGenerator(LeafSystem):
                 out = spline.evaluate(tau)
         else:
             out = spline.evaluate(self._time.Eval(context)[0])
+        if self.lean is not None:
+            # Every generator is affine in its VRP waypoints with weights summing to one, so
+            # shifting them all by s shifts the DCM reference by s (tests/test_lean.py):
+            # xi_d + s, xi_dot_d + s_dot (the VRP of (24) then is r_vrp,d + s - b s_dot).
+            x = context.get_discrete_state(self._lean).value()
+            out = out + x.reshape(2, 3)
         value.set_value(out)

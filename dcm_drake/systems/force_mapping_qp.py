@@ -28,7 +28,7 @@ from pydrake.systems.framework import EventStatus, LeafSystem
 from dcm_drake.core.angles import mean_yaw
 from dcm_drake.core.contact_wrenches import load_share, sole_wrench_basis
 from dcm_drake.core.dcm import GRAVITY
-from dcm_drake.core.external_wrench import shift_wrench
+from dcm_drake.core.external_wrench import contact_force_ecmp, shift_wrench
 from dcm_drake.core.footstep_plan import FootGeometry, Side
 from dcm_drake.core.force_mapping import (
     FootState,
@@ -197,14 +197,17 @@ class ForceMappingQP(LeafSystem):
         bias = plant.CalcBiasTerm(ctx)
         bias -= plant.CalcGravityGeneralizedForces(ctx)
         wrench = None
+        f_ext = self._f_ext.Eval(context)
+        ecmp = self._ecmp.Eval(context)
         if self._ext is not None:
             wrench = self._ext.Eval(context)
             bias -= self._external_generalized_force(context, wrench, com)
+            ecmp = contact_force_ecmp(com, ecmp, f_ext, wrench[3:])
         return QpInput(
             M=plant.CalcMassMatrix(ctx), bias=bias,
             q_posture=q[self._posture_q], v_posture=v[self._posture_v], feet=feet, com=com,
-            angular_momentum=L, force_external_desired=self._f_ext.Eval(context),
-            load_share=self._load_share(support, self._ecmp.Eval(context)), swing=swing,
+            angular_momentum=L, force_external_desired=f_ext,
+            load_share=self._load_share(support, ecmp), swing=swing,
             orientation_tasks=tasks, external_wrench=wrench)
 
     def _external_generalized_force(self, context, wrench, com) -> np.ndarray:

@@ -16,11 +16,12 @@ GENERATORS = {
 }
 
 
-def make_generator(name: str, delta_z_vrp: float, g: float = GRAVITY) -> DcmGenerator:
-    """The generator called ``name`` (``disc``, ``cds`` or ``ht``)."""
+def make_generator(name: str, delta_z_vrp: float, g: float = GRAVITY, vrp_shift=None) -> DcmGenerator:
+    """The generator called ``name`` (``disc``, ``cds`` or ``ht``); ``vrp_shift``: every
+    VRP waypoint moved by it (a sustained known force, eq. 10)."""
     if name not in GENERATORS:
         raise InvalidInputError("generator", f"must be one of {sorted(GENERATORS)}", name)
-    return GENERATORS[name](delta_z_vrp, g)
+    return GENERATORS[name](delta_z_vrp, g, vrp_shift)
 
 
 __all__ = ["DcmGenerator", "StepReferences", "GENERATORS", "make_generator",

@@ -20,6 +20,7 @@ import numpy as np
 from dcm_drake.core.dcm import dcm_time_constant
 from dcm_drake.core.dcm_spline import DcmSpline, cubic_coefficients
 from dcm_drake.core.preview import PreviewBatch, PreviewWindow
+from dcm_drake.errors import InvalidInputError, require_finite
 
 
 @dataclass(frozen=True)
@@ -52,12 +53,18 @@ class DcmGenerator(ABC):
     name: str = ""
     requires_double_support: bool = False
 
-    def __init__(self, delta_z_vrp: float, g: float):
-
+    def __init__(self, delta_z_vrp: float, g: float, vrp_shift=None):
         self.delta_z_vrp = float(delta_z_vrp)
         self.g = float(g)
         self.b = dcm_time_constant(delta_z_vrp, g)
         self.omega = 1.0 / self.b
+        # Every VRP waypoint (and the rest point) moved by vrp_shift: a sustained known
+        # external force f, -b^2 f / m (eq. 10; core.external_wrench.lean_vrp_shift).
+        self.vrp_shift = None if vrp_shift is None or not np.any(vrp_shift) else np.array(vrp_shift, dtype=float)
+        if self.vrp_shift is not None:
+            require_finite("DcmGenerator.vrp_shift", self.vrp_shift)
+            if self.vrp_shift.shape != (3,):
+                raise InvalidInputError("DcmGenerator.vrp_shift", "must have 3 entries [m]", self.vrp_shift.tolist())
 
     @abstractmethod
     def references(self, batch: PreviewBatch) -> StepReferences:
@@ -75,9 +82,11 @@ class DcmGenerator(ABC):
 
     # ---- shared geometry --------------------------------------------------------------------
     def centre_vrps(self, batch: PreviewBatch) -> np.ndarray:
-        """Eq. (19): VRPs ``delta_z_vrp`` above the foot centres, ``(B, n, 3)``."""
+        """Eq. (19): VRPs ``delta_z_vrp`` above the foot centres (plus ``vrp_shift``), ``(B, n, 3)``."""
         r = batch.positions.copy()
         r[..., 2] += self.delta_z_vrp
+        if self.vrp_shift is not None:
+            r += self.vrp_shift
         return r
 
     def end_points(self, batch: PreviewBatch, r: np.ndarray) -> np.ndarray:
