@@ -23,7 +23,7 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.meshcat import ContactVisualizer, ContactVisualizerParams
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import LogVectorOutput, Multiplexer, VectorLogSink, ZeroOrderHold
+from pydrake.systems.primitives import Adder, Gain, LogVectorOutput, Multiplexer, VectorLogSink, ZeroOrderHold
 
 from dcm_drake.builders import add_offset, connect_walking_pipeline
 from dcm_drake.builders.perturbations import SampledForceLag
@@ -359,10 +359,8 @@ def build_humanoid_walk(plan: FootstepPlan, robot: RobotConfig | None = None,
         builder.Connect(toe.GetOutputPort("toe_off"), projection.GetInputPort("toe_off"))
         builder.Connect(toe.GetOutputPort("toe_off"), qp.GetInputPort("toe_off"))
         force = projection.GetOutputPort("force_external_desired")
-        ecmp_command = projection.GetOutputPort("ecmp_projected")
     else:
         force = controller.GetOutputPort("force_external_desired")
-        ecmp_command = controller.GetOutputPort("ecmp_command")
     if s.force_lag_k_f is not None:
         # ticks with the QP; starts at the standing force
         lag = perturbations["force_lag"] = builder.AddNamedSystem(
@@ -370,10 +368,7 @@ def build_humanoid_walk(plan: FootstepPlan, robot: RobotConfig | None = None,
         builder.Connect(force, lag.GetInputPort("force_command"))
         force = lag.GetOutputPort("force")
     builder.Connect(force, qp.GetInputPort("force_external_desired"))
-    # The load share of a double support follows the eCMP the commanded force (34) acts
-    # through, not the nominal one: under a perturbation they differ by (1 + k_xi b) e (35),
-    # and a load split from the nominal eCMP would contradict the force's moment.
-    builder.Connect(ecmp_command, qp.GetInputPort("ecmp_desired"))
+    builder.Connect(gen.GetOutputPort("ecmp_desired"), qp.GetInputPort("ecmp_desired"))
     builder.Connect(com_position, qp.GetInputPort("com_position"))
     builder.Connect(sm.GetOutputPort("support"), qp.GetInputPort("support"))
     builder.Connect(swing.GetOutputPort("swing_reference"), qp.GetInputPort("swing_reference"))
@@ -394,7 +389,15 @@ def build_humanoid_walk(plan: FootstepPlan, robot: RobotConfig | None = None,
         adjuster = builder.AddNamedSystem("step_adjuster", HumanoidStepAdjuster(
             plan, generator=s.generator, delta_z_vrp=dz, g=s.controller_g, n_preview=s.n_preview, terrain=known,
             period=s.control_period, params=s.step_adjustment_params))
-        builder.Connect(estimator.GetOutputPort("dcm"), adjuster.GetInputPort("dcm"))
+        dcm_port = estimator.GetOutputPort("dcm")
+        if lean is not None:  # the adjuster plans on the plan without the lean: it sees xi - s (C++ systems)
+            relative = builder.AddNamedSystem("dcm_relative_to_lean", Adder(2, 3))
+            minus = builder.AddNamedSystem("minus_vrp_shift", Gain(-1.0, 3))
+            builder.Connect(gen.GetOutputPort("vrp_shift"), minus.get_input_port())
+            builder.Connect(dcm_port, relative.get_input_port(0))
+            builder.Connect(minus.get_output_port(), relative.get_input_port(1))
+            dcm_port = relative.get_output_port()
+        builder.Connect(dcm_port, adjuster.GetInputPort("dcm"))
         builder.Connect(sm.GetOutputPort("support"), adjuster.GetInputPort("support"))
         builder.Connect(source.GetOutputPort("footstep_plan"), adjuster.GetInputPort("footstep_plan"))
         builder.Connect(adjuster.GetOutputPort("step_adjustment"), source.GetInputPort("step_adjustment"))

@@ -53,6 +53,20 @@ def contact_ecmp(ecmp, force_known, mass: float, b: float) -> np.ndarray:
     return np.asarray(ecmp, dtype=float) + (b * b / mass) * np.asarray(force_known, dtype=float)
 
 
+def force_line_point(com, point, force) -> tuple[float, float]:
+    """``(x, y)`` where the line through the CoM ``x`` along ``force`` meets the height of
+    ``point``: ``x - (x_z - p_z) / f_z f`` (``point``'s own if ``f_z <= 0``). For the
+    desired force (34) and the nominal eCMP's height this is the commanded eCMP (to the
+    commanded eCMP's height difference, (1 + k_xi b) e_z). Python floats: the control tick."""
+    x0, x1, x2 = np.asarray(com, dtype=float).tolist()
+    f0, f1, f2 = np.asarray(force, dtype=float).tolist()
+    p0, p1, p2 = np.asarray(point, dtype=float).tolist()
+    if not f2 > 0.0:
+        return p0, p1
+    k = (x2 - p2) / f2
+    return x0 - k * f0, x1 - k * f1
+
+
 def contact_force_ecmp(com, ecmp, force_desired, force_known) -> np.ndarray:
     """Where the contact forces' line of action meets the height of ``ecmp``: the desired
     external force ``force_desired`` (34) acts along ``x - ecmp`` through the CoM ``x``; of

@@ -28,7 +28,7 @@ from pydrake.systems.framework import EventStatus, LeafSystem
 from dcm_drake.core.angles import mean_yaw
 from dcm_drake.core.contact_wrenches import load_share, sole_wrench_basis
 from dcm_drake.core.dcm import GRAVITY
-from dcm_drake.core.external_wrench import contact_force_ecmp, shift_wrench
+from dcm_drake.core.external_wrench import contact_force_ecmp, force_line_point, shift_wrench
 from dcm_drake.core.footstep_plan import FootGeometry, Side
 from dcm_drake.core.force_mapping import (
     FootState,
@@ -54,7 +54,11 @@ STATUS_SIZE = 4  # failures so far, last update time [ms], last tick solved (1) 
 
 class ForceMappingQP(LeafSystem):
     """Inputs: ``plant_state`` ``[q; v]``, ``force_external_desired`` (34),
-    ``ecmp_desired`` (the nominal eCMP, for the load share of a double support),
+    ``ecmp_desired`` (the nominal eCMP: its height; the load share of a double support
+    follows the point where the line of the contact forces asked for (34, less a known
+    wrench's force) through the CoM meets that height: the commanded eCMP, which differs
+    from the nominal by (1 + k_xi b) e under a perturbation (35); from the nominal one the
+    load split contradicted the force's moment),
     ``com_position``, ``support`` (:class:`SupportState`), ``swing_reference``
     (:class:`SwingReference` or ``None``). With ``external_wrench=True`` also
     ``external_wrench`` (6: ``[moment about the CoM, force]``, world: a known or estimated
@@ -203,6 +207,8 @@ class ForceMappingQP(LeafSystem):
             wrench = self._ext.Eval(context)
             bias -= self._external_generalized_force(context, wrench, com)
             ecmp = contact_force_ecmp(com, ecmp, f_ext, wrench[3:])
+        else:
+            ecmp = force_line_point(com, ecmp, f_ext)
         return QpInput(
             M=plant.CalcMassMatrix(ctx), bias=bias,
             q_posture=q[self._posture_q], v_posture=v[self._posture_v], feet=feet, com=com,
@@ -230,7 +236,8 @@ class ForceMappingQP(LeafSystem):
         return self._heading_memo[1]
 
     def _load_share(self, support, ecmp) -> tuple[float, float] | None:
-        """Vertical load fractions (left, right) in two-foot phases, from the nominal eCMP."""
+        """Vertical load fractions (left, right) in two-foot phases, from the eCMP of the
+        contact forces asked for (``ecmp``: its horizontal position)."""
         if not (support.left_in_contact and support.right_in_contact):
             return None
         if support.phase is Phase.DOUBLE_SUPPORT and support.landed_side is not None:
