@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from dcm_drake.core import dcm
-from dcm_drake.core.external_wrench import contact_ecmp, contact_force_ecmp, lean_step, lean_vrp_shift
+from dcm_drake.core.external_wrench import contact_ecmp, contact_force_ecmp, force_line_point, lean_step, lean_vrp_shift
 from dcm_drake.core.footstep_plan import FootGeometry, Foothold, Side, straight_walk
 from dcm_drake.core.generators import GENERATORS, make_generator
 from dcm_drake.core.preview import preview_batch, preview_window
@@ -171,3 +171,36 @@ def test_standing_under_a_known_force_leans_into_it():
     # 39.9), at the end 0.95 mm (measured 0.96)
     assert abs(drift).max() == pytest.approx(k * math.exp(-(k - 1.0) / k) * d, abs=1.5e-3)
     assert drift[end] == pytest.approx(d * math.exp(-u) * (1.0 + k * u), abs=3e-4)
+
+
+def test_force_line_point_is_the_commanded_ecmp():
+    """The load share's point: the line of the desired force (34) through the CoM meets the
+    commanded eCMP's height at the commanded eCMP (eqs. 11, 34)."""
+    rng = np.random.default_rng(5)
+    for _ in range(10):
+        x = rng.normal(size=3) * 0.05 + [0.0, 0.0, DZ]
+        vrp = np.array([*rng.normal(size=2) * 0.1, DZ + 0.01 * rng.normal()])
+        fd = dcm.desired_external_force(x, vrp, M, DZ, G)
+        ecmp = dcm.vrp_to_ecmp(vrp, DZ)
+        np.testing.assert_allclose(force_line_point(x, ecmp, fd), ecmp[:2], atol=1e-14)
+    assert force_line_point(x, ecmp, [1.0, 2.0, 0.0]) == (ecmp[0], ecmp[1])  # no upward force: the point
+
+
+@pytest.mark.slow
+def test_standing_under_an_unknown_force_the_stationary_error_is_eq43():
+    """Standing, an unknown 30 N lateral force on the torso from 1 s, no observer: the
+    stationary DCM error (mean over the last 0.5 s) is b dF / (m k_xi) of eq. (43) (31.1 mm)
+    to the issue's 10 % (measured 33.2 mm, +6.7 %: the QP's model lacks the force, so the
+    accelerations it plans for the legs do not happen and the feet deliver 2 N less)."""
+    force = np.array([0.0, 30.0, 0.0])
+    settings = WalkSettings(start_time=100.0)
+    result = run_walk(straight_walk(1, 0.3, 0.19), settings, duration=3.0, progress=False,
+                      pushes=[Push(1.0, 5.0, tuple(force))])
+    walk, logs = result.walk, result.logs
+    b = dcm.dcm_time_constant(walk.delta_z_vrp, settings.g)
+    t, xi = logs["dcm"]
+    _, xi_d = logs["dcm_desired"]
+    e = (xi - xi_d)[t >= t[-1] - 0.5].mean(axis=0)
+    eq43 = b * force / (walk.mass * settings.k_xi)
+    assert e[1] / eq43[1] == pytest.approx(1.0, abs=0.10)
+    assert abs(e[0]) < 1e-3 and abs(e[2]) < 1e-3
