@@ -60,6 +60,19 @@ for _name, _obs, _known in (("pull_unknown", "false", "false"), ("pull_observer"
     _case(_name, _PULL.format(name=_name, observer=_obs, known=_known),
           "walking 10 x 0.3 m, 30 N lateral on the torso for 4 s: DCM error rms during the window")
 
+_PULL_FIXED = """
+name: {name}
+plan: !StraightWalk {{n_steps: 10, step_length: 0.3}}
+controller: {{external_force_lean_time_constant: {lean}, step_adjustment: false}}
+perturbations:
+  force_windows:
+    - {{t_start: 3.0, t_end: 7.0, force: [0.0, 30.0, 0.0], known: true}}
+"""
+for _name, _lean in (("pull_known_fixed_steps", "0.5"), ("pull_known_fixed_steps_no_lean", "0.0")):
+    _case(_name, _PULL_FIXED.format(name=_name, lean=_lean),
+          "walking 10 x 0.3 m, a known 30 N lateral pull for 4 s, without step adjustment: the plan leaning "
+          "into it (0.5 s) or not (0)")
+
 _CARRY = """
 name: {name}
 plan: !StraightWalk {{n_steps: {steps}}}
@@ -73,6 +86,15 @@ for _name, _obs in (("carry_unknown", "false"), ("carry_observer", "true")):
     _case(_name, _CARRY.format(name=_name, steps=10, observer=_obs, body="torso", mass=8.0),
           "walking 10 x 0.3 m with an unknown 8 kg payload 5 cm ahead of the torso origin; steady DCM offset "
           "standing at the end (last 0.5 s) vs eqs. (40) and (43)")
+_case("carry_standing_unknown", """
+name: carry_standing_unknown
+plan: !StraightWalk {n_steps: 0}
+simulation: {duration: 4.0}
+perturbations:
+  payloads:
+    - {body: torso, mass: 8.0, offset: [0.05, 0.0, 0.0]}
+""", "standing 4 s with an unknown 8 kg payload 5 cm ahead of the torso origin: steady DCM offset (last 0.5 s) "
+      "vs eqs. (40) and (43)")
 for _name, _obs in (("talos_carry_unknown", "false"), ("talos_carry_observer", "true")):
     _case(_name, _CARRY.format(name=_name, steps=6, observer=_obs, body="torso_2_link", mass=10.0),
           "Talos walking 6 steps (its own step length) carrying an unknown 10 kg at its torso", robot="talos")

@@ -1,7 +1,8 @@
 # A flat walk with a steady 30 N pull to the left on the torso for 4 s (a cart, a rope, the
 # wind), unknown to the plan; the external-wrench observer estimates it (time constant
 # 50 ms) and the force QP carries it (Sec. II: the eCMP encodes every external force).
-# `--set perturbations.force_windows[0].known=true` tells the controller instead;
+# `--set perturbations.force_windows[0].known=true` tells the controller instead (the DCM
+# plan then leans into it, controller.external_force_lean_time_constant);
 # `--set controller.external_force_observer=false` leaves it to the DCM feedback (eq. 43).
 #   dcm-walk walk pull --plots out/pull
 name: pull
