@@ -9,6 +9,7 @@ import math
 import numpy as np
 import pytest
 
+from dcm_drake.cli import main
 from dcm_drake.core import dcm
 from dcm_drake.core.external_wrench import contact_ecmp, contact_force_ecmp, force_line_point, lean_step, lean_vrp_shift
 from dcm_drake.core.footstep_plan import FootGeometry, Foothold, Side, straight_walk
@@ -145,7 +146,7 @@ def test_standing_under_a_known_force_leans_into_it():
     reports (eq. 10 applied to them) comes back to where it stood (the feet's midpoint)."""
     force = np.array([0.0, 30.0, 0.0])
     settings = WalkSettings(start_time=100.0)
-    result = run_walk(straight_walk(1, 0.3, 0.19), settings, duration=4.0, progress=False,
+    result = run_walk(straight_walk(1, 0.3, 0.19), settings, duration=3.0, progress=False,
                       pushes=[Push(1.0, 5.0, tuple(force), known=True)])
     walk, logs = result.walk, result.logs
     b = dcm.dcm_time_constant(walk.delta_z_vrp, settings.g)
@@ -157,10 +158,10 @@ def test_standing_under_a_known_force_leans_into_it():
     before, end = np.argmin(abs(t - 0.95)), len(t) - 1
     T = settings.external_force_lean_time_constant
     u = (t[end] - 1.0) / T
-    # the lean filter's closed form at the end (3 s into the force: 1.7 % short of the shift);
-    # measured 2.5e-6 m from it
+    # the lean filter's closed form at the end (2 s into the force: 9.2 % short of the shift),
+    # to a few ticks of its rate (5.3 um per tick there; measured within 1e-5 m)
     np.testing.assert_allclose(dcm_d[end, :2] - dcm_d[before, :2], expected[:2] * (1.0 - (1.0 + u) * math.exp(-u)),
-                               atol=1e-5)
+                               atol=3e-5)
     assert np.linalg.norm(xi - dcm_d, axis=1)[t >= 1.0].max() < 1e-3  # measured 0.15 mm
     contact = f[:, :3] + f[:, 3:]
     ecmp = com - (b * b / walk.mass) * contact
@@ -168,7 +169,7 @@ def test_standing_under_a_known_force_leans_into_it():
     k = 1.0 + b / T
     d = -expected[1]  # where the feet's eCMP goes without the lean (b^2 F / m)
     # The feet's eCMP offset d e^{-u} (1 + k u): its peak k e^{-(k-1)/k} d (39.5 mm; measured
-    # 39.9), at the end 0.95 mm (measured 0.96)
+    # 39.9), 3 s in 0.95 mm (measured 0.96), 2 s in 4.9 mm
     assert abs(drift).max() == pytest.approx(k * math.exp(-(k - 1.0) / k) * d, abs=1.5e-3)
     assert drift[end] == pytest.approx(d * math.exp(-u) * (1.0 + k * u), abs=3e-4)
 
@@ -204,3 +205,16 @@ def test_standing_under_an_unknown_force_the_stationary_error_is_eq43():
     eq43 = b * force / (walk.mass * settings.k_xi)
     assert e[1] / eq43[1] == pytest.approx(1.0, abs=0.10)
     assert abs(e[0]) < 1e-3 and abs(e[2]) < 1e-3
+
+
+@pytest.mark.parametrize("value, words", [("-0.1", ">= 0"), (".nan", "finite")])
+def test_a_bad_lean_time_constant_exits_2_naming_the_key(value, words, tmp_path, capsys):
+    path = tmp_path / "bad.yaml"
+    path.write_text(f"plan: {{n_steps: 0}}\nsimulation: {{duration: 1.0}}\n"
+                    f"controller: {{external_force_lean_time_constant: {value}}}\n")
+    code = main(["walk", "--scenario", str(path), "--quiet"])
+    _, err = capsys.readouterr()
+    assert code == 2
+    assert f"{path}: controller.external_force_lean_time_constant" in err and words in err
+    with pytest.raises(InvalidInputError, match="external_force_lean_time_constant"):
+        WalkSettings(external_force_lean_time_constant=float(value.replace(".nan", "nan")))
