@@ -8,6 +8,7 @@ import math
 
 import numpy as np
 import pytest
+from pydrake.common.value import AbstractValue
 
 from dcm_drake.cli import main
 from dcm_drake.core import dcm
@@ -17,9 +18,12 @@ from dcm_drake.core.generators import GENERATORS, make_generator
 from dcm_drake.core.preview import preview_batch, preview_window
 from dcm_drake.core.settings import WalkSettings
 from dcm_drake.core.toe_off import contains, project_ecmp, project_into, toe_off_support_polygon
+from dcm_drake.core.walking_phases import Phase
 from dcm_drake.errors import InvalidInputError
 from dcm_drake.runtime.walk import run_walk
 from dcm_drake.systems.pushes import Push
+from dcm_drake.systems.toe_off import ToeOffEcmpProjection
+from dcm_drake.systems.walking_state_machine import SupportState
 
 M, DZ, G = 70.2, 0.833, 9.81  # the humanoid: b = 0.2914 s
 B = dcm.dcm_time_constant(DZ, G)
@@ -218,3 +222,31 @@ def test_a_bad_lean_time_constant_exits_2_naming_the_key(value, words, tmp_path,
     assert f"{path}: controller.external_force_lean_time_constant" in err and words in err
     with pytest.raises(InvalidInputError, match="external_force_lean_time_constant"):
         WalkSettings(external_force_lean_time_constant=float(value.replace(".nan", "nan")))
+
+
+def test_toe_off_projection_system_is_told_the_known_force():
+    """ToeOffEcmpProjection with a known 30 N lateral force: its eCMP plus b^2 f / m (the
+    feet's, eq. 10) lies in the TOSP and is the projection of the commanded one's; its force
+    is (34) of that eCMP. Without the input the system has no such port."""
+    foot = FootGeometry()
+    rear, front = Foothold((0.0, -0.095, 0.0), 0.0, Side.RIGHT), Foothold((0.3, 0.095, 0.0), 0.0, Side.LEFT)
+    support = SupportState(Phase.DOUBLE_SUPPORT, 1, front, rear, True, True, None, None, 0.0, 0.1,
+                           landed_side=Side.LEFT)
+    system = ToeOffEcmpProjection(foot.length, foot.width, M, DZ, G, external_wrench=True)
+    assert not ToeOffEcmpProjection(foot.length, foot.width, M, DZ, G).HasInputPort("external_wrench")
+    ctx = system.CreateDefaultContext()
+    f = np.array([0.0, 30.0, 0.0])
+    com = np.array([0.15, 0.0, DZ])
+    system.GetInputPort("com_position").FixValue(ctx, com)
+    system.GetInputPort("support").FixValue(ctx, AbstractValue.Make(support))
+    system.GetInputPort("toe_off").FixValue(ctx, np.array([1.0, -1.0, 1.0]))
+    system.GetInputPort("external_wrench").FixValue(ctx, np.concatenate([np.zeros(3), f]))
+    polygon = toe_off_support_polygon(rear, front, foot.length, foot.width)
+    shift = (B * B / M) * f
+    for ecmp in ([-0.05, -0.08, 0.0], [0.15, 0.0, 0.0], [0.4, 0.05, 0.0]):
+        system.GetInputPort("vrp_command").FixValue(ctx, np.array(ecmp) + [0.0, 0.0, DZ])
+        out = system.GetOutputPort("ecmp_projected").Eval(ctx)
+        assert contains(polygon, out + shift, 1e-12)
+        np.testing.assert_allclose((out + shift)[:2], project_into(polygon, (np.array(ecmp) + shift)[:2]), atol=1e-15)
+        force = system.GetOutputPort("force_external_desired").Eval(ctx)
+        np.testing.assert_allclose(force, dcm.desired_external_force(com, out + [0.0, 0.0, DZ], M, DZ, G), atol=1e-9)
