@@ -166,8 +166,8 @@ def test_property_random_goals_within_5m_make_valid_plans(x, y, yaw, path):
     o = StepOptions(path=path)
     plan = walk_to((x, y, yaw), options=o)
     # Plan validation (the FootstepPlan rules) on a plan rebuilt from the returned fields.
-    FootstepPlan(plan.initial_left, plan.initial_right, plan.steps, plan.step_durations, plan.t_ds,
-                 plan.alpha_ds_ini, plan.alpha_ht, plan.t_initial_transfer, plan.foot, plan.limits)
+    FootstepPlan(plan.initial_left, plan.initial_right, plan.steps, plan.step_durations, plan.foot, plan.limits,
+                 **plan.plan_timing())
     check_walk(plan, o)
     left, right = final_feet(plan)
     want_l, want_r = goal_feet((x, y, yaw), o.step_width)

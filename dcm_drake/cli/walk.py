@@ -151,9 +151,8 @@ def steering_options(setup) -> SteeringOptions:
     initial stance's width as the step width (the robot's: Talos 0.17 m, G1 0.237 m)."""
     plan = setup.plan
     width = abs(float(plan.initial_left.to_local(plan.initial_right.position)[1]))  # across the left foot
-    return SteeringOptions(t_step=float(plan.step_durations[0]), step_width=width,
-                           t_ds=plan.t_ds, alpha_ds_ini=plan.alpha_ds_ini, alpha_ht=plan.alpha_ht,
-                           t_initial_transfer=plan.t_initial_transfer, foot=plan.foot, limits=plan.limits)
+    return SteeringOptions(t_step=float(plan.step_durations[0]), step_width=width, foot=plan.foot,
+                           limits=plan.limits, **plan.plan_timing())
 
 
 def _walk_steered(args, setup, out: _Output) -> int:

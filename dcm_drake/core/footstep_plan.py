@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import operator
 from dataclasses import dataclass, field
 from enum import Enum
 from typing import Callable, Sequence
@@ -106,18 +107,43 @@ class PlanLimits:
 
 
 @shared_on_copy
+@dataclass(frozen=True, kw_only=True)
+class PlanTiming:
+    """The timing of a plan besides its step durations (see the module doc): ``t_ds`` [s] each
+    double support, ``alpha_ds_ini`` the share of ``t_ds`` before the support switch, ``alpha_ht``
+    the heel-to-toe share of a step (Fig. 7), ``t_initial_transfer`` [s] the initial transfer.
+
+    Declared once here; :class:`FootstepPlan`, :class:`~dcm_drake.core.steering.SteeringOptions`
+    and :class:`~dcm_drake.core.preview.PreviewWindow` carry these fields by inheriting them
+    (keyword-only), the scenario's ``timing`` section mirrors them."""
+
+    t_ds: float = 0.2
+    alpha_ds_ini: float = 0.5
+    alpha_ht: float = 0.5
+    t_initial_transfer: float = 0.8
+
+    def plan_timing(self) -> dict:
+        """The timing fields of this value, as keywords (``FootstepPlan(..., **x.plan_timing())``)."""
+        return dict(zip(PLAN_TIMING_FIELDS, timing_values(self)))
+
+
+PLAN_TIMING_FIELDS = tuple(f.name for f in dataclasses.fields(PlanTiming))
+"""``("t_ds", "alpha_ds_ini", "alpha_ht", "t_initial_transfer")``, in this order."""
+
+timing_values = operator.attrgetter(*PLAN_TIMING_FIELDS)
+"""``timing_values(x)``: the tuple of the :data:`PLAN_TIMING_FIELDS` of ``x`` (any value carrying them)."""
+
+
+@shared_on_copy
 @dataclass(frozen=True)
-class FootstepPlan:
-    """Initial stance, footholds and timing of a walk (validated at construction)."""
+class FootstepPlan(PlanTiming):
+    """Initial stance, footholds and timing of a walk (validated at construction); the
+    :class:`PlanTiming` fields are keywords."""
 
     initial_left: Foothold
     initial_right: Foothold
     steps: tuple[Foothold, ...]
     step_durations: tuple[float, ...]
-    t_ds: float = 0.2
-    alpha_ds_ini: float = 0.5
-    alpha_ht: float = 0.5
-    t_initial_transfer: float = 0.8
     foot: FootGeometry = field(default_factory=FootGeometry)
     limits: PlanLimits = field(default_factory=PlanLimits)
 
@@ -214,7 +240,7 @@ def _validate(plan: FootstepPlan) -> None:
         raise InvalidInputError(f"{P}.initial_left.side", "must be 'left'", plan.initial_left.side.value)
     if plan.initial_right.side is not Side.RIGHT:
         raise InvalidInputError(f"{P}.initial_right.side", "must be 'right'", plan.initial_right.side.value)
-    for name in ("t_ds", "alpha_ds_ini", "alpha_ht", "t_initial_transfer"):
+    for name in PLAN_TIMING_FIELDS:
         _finite(f"{P}.{name}", float(getattr(plan, name)))
     for i, t in enumerate(plan.step_durations):
         _finite(f"{P}.step_durations[{i}]", t)

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dcm_drake.core.footstep_plan import FootGeometry, Foothold, FootstepPlan
+from dcm_drake.core.footstep_plan import FootGeometry, Foothold, FootstepPlan, PlanTiming
 from dcm_drake.core.immutable import shared_on_copy
 from dcm_drake.errors import InvalidInputError
 
@@ -27,24 +27,21 @@ DEFAULT_PREVIEW = 4
 
 @shared_on_copy
 @dataclass(frozen=True)
-class PreviewWindow:
+class PreviewWindow(PlanTiming):
     """What the generators see when step ``step`` (1-based) starts.
 
     ``feet[0]`` is the support foot ``f_{step-1}``, ``feet[i]`` is ``f_{step-1+i}``.
     ``support_durations[i]`` is the time on ``feet[i]`` (the paper's ``t_step,i``);
     it has ``len(feet) - 1`` entries when ``final`` (the window ends with the plan's
-    last foot) and ``len(feet)`` otherwise.
+    last foot) and ``len(feet)`` otherwise. The plan's timing: the
+    :class:`~dcm_drake.core.footstep_plan.PlanTiming` fields (keywords).
     """
 
     step: int
     feet: tuple[Foothold, ...]
     support_durations: tuple[float, ...]
     final: bool
-    t_ds: float
-    alpha_ds_ini: float
-    alpha_ht: float
     foot: FootGeometry
-    t_initial_transfer: float = 0.0
 
     @property
     def single_support_duration(self) -> float:
@@ -116,11 +113,8 @@ def preview_window(plan: FootstepPlan, step: int, n_preview: int | None = DEFAUL
         feet=tuple(sequence[first:last + 1]),
         support_durations=tuple(plan.step_durations[first:first + n_durations]),
         final=final,
-        t_ds=plan.t_ds,
-        alpha_ds_ini=plan.alpha_ds_ini,
-        alpha_ht=plan.alpha_ht,
         foot=plan.foot,
-        t_initial_transfer=plan.t_initial_transfer,
+        **plan.plan_timing(),
     )
 
 

@@ -21,6 +21,7 @@ Pure numpy, no Drake. Everything the PIP plant and the step adjuster compute liv
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 from dataclasses import dataclass
@@ -282,8 +283,7 @@ def desired_end_of_support_dcm(window: PreviewWindow, generator: DcmGenerator, f
     if foothold_position is not None:
         f0 = window.feet[0]
         feet = (Foothold(foothold_position, f0.yaw, f0.side),) + tuple(window.feet[1:])
-        window = PreviewWindow(window.step, feet, window.support_durations, window.final, window.t_ds,
-                               window.alpha_ds_ini, window.alpha_ht, window.foot, window.t_initial_transfer)
+        window = dataclasses.replace(window, feet=feet)
     _, xi_ini, _, _ = centre_recursion(generator, window.as_batch())
     return xi_ini[0, 1].copy()
 

@@ -37,7 +37,15 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from dcm_drake.core.angles import mean_yaw, wrap_angle
-from dcm_drake.core.footstep_plan import DEFAULT_STEP_WIDTH, FootGeometry, Foothold, FootstepPlan, PlanLimits, Side
+from dcm_drake.core.footstep_plan import (
+    DEFAULT_STEP_WIDTH,
+    FootGeometry,
+    Foothold,
+    FootstepPlan,
+    PlanLimits,
+    PlanTiming,
+    Side,
+)
 from dcm_drake.core.footstep_planner import check_clearance, place_footholds, se2_compose, se2_exp
 from dcm_drake.core.immutable import shared_on_copy
 from dcm_drake.core.walking_phases import Phase
@@ -46,10 +54,11 @@ from dcm_drake.errors import InvalidInputError
 
 @shared_on_copy
 @dataclass(frozen=True)
-class SteeringOptions:
+class SteeringOptions(PlanTiming):
     """``t_step`` [s] per planned step, ``step_width`` [m], ``n_ahead`` steps planned past the kept
     ones (>= 3 for a preview of 4), ``replan_lag`` (0 or 1, module doc), ``zero_command``: below this (each component, m/s or
-    rad/s) a command is zero, ``foot_clearance`` [m]; the plan's ``t_ds``, ... as ``timing``."""
+    rad/s) a command is zero, ``foot_clearance`` [m]; the planned steps' ``foot`` and ``limits``, and
+    (keywords, :class:`~dcm_drake.core.footstep_plan.PlanTiming`) their ``t_ds``, ...."""
 
     t_step: float = 0.8
     step_width: float = DEFAULT_STEP_WIDTH
@@ -57,10 +66,6 @@ class SteeringOptions:
     replan_lag: int = 1
     zero_command: float = 1e-3
     foot_clearance: float = 0.02
-    t_ds: float = 0.2
-    alpha_ds_ini: float = 0.5
-    alpha_ht: float = 0.5
-    t_initial_transfer: float = 0.8
     foot: FootGeometry = field(default_factory=FootGeometry)
     limits: PlanLimits = field(default_factory=PlanLimits)
 
@@ -77,8 +82,8 @@ class SteeringOptions:
             raise InvalidInputError("SteeringOptions.t_ds", f"must be < t_step = {self.t_step:g} s", self.t_ds)
 
     def timing(self) -> dict:
-        return dict(t_ds=self.t_ds, alpha_ds_ini=self.alpha_ds_ini, alpha_ht=self.alpha_ht,
-                    t_initial_transfer=self.t_initial_transfer, foot=self.foot, limits=self.limits)
+        """What a planned step's :class:`FootstepPlan` takes besides footholds and durations."""
+        return dict(self.plan_timing(), foot=self.foot, limits=self.limits)
 
 
 @shared_on_copy

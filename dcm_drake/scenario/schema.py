@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 from typing import Union
 
 from dcm_drake.core import terrain
-from dcm_drake.core.footstep_plan import DEFAULT_STEP_WIDTH, FootGeometry, FootstepPlan, PlanLimits
+from dcm_drake.core.footstep_plan import DEFAULT_STEP_WIDTH, FootGeometry, PlanLimits, PlanTiming
 from dcm_drake.core.footstep_planner import StepOptions
 from dcm_drake.core.force_mapping import QpWeights, TaskGains
 from dcm_drake.core.generators import GENERATORS
@@ -179,8 +179,7 @@ class Velocity:
     _required = ("velocity",)
 
 
-Timing = _mirror(FootstepPlan, "Timing", "Step timing: ``t_step`` [s] (each step's duration) and the plan's timing",
-                 names=("t_ds", "alpha_ds_ini", "alpha_ht", "t_initial_transfer"),
+Timing = _mirror(PlanTiming, "Timing", "Step timing: ``t_step`` [s] (each step's duration) and the plan's timing",
                  first=(("t_step", float, field(default=0.8)),))
 
 

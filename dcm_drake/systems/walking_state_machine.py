@@ -29,7 +29,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import EventStatus, LeafSystem, ValueProducer
 
-from dcm_drake.core.footstep_plan import FootGeometry, Foothold, FootstepPlan, Side
+from dcm_drake.core.footstep_plan import PLAN_TIMING_FIELDS, FootGeometry, Foothold, FootstepPlan, Side, timing_values
 from dcm_drake.core.immutable import identical, shared_on_copy
 from dcm_drake.core.preview import (
     DEFAULT_PREVIEW,
@@ -373,8 +373,7 @@ def same_window(a: PreviewWindow, b: PreviewWindow) -> bool:
     if a is b:
         return True
     if (a.step != b.step or a.support_durations != b.support_durations or len(a.feet) != len(b.feet)
-            or a.final != b.final or a.t_ds != b.t_ds or a.alpha_ds_ini != b.alpha_ds_ini
-            or a.alpha_ht != b.alpha_ht or a.t_initial_transfer != b.t_initial_transfer or a.foot != b.foot):
+            or a.final != b.final or timing_values(a) != timing_values(b) or a.foot != b.foot):
         return False
     return all(f.side is g.side and f.yaw == g.yaw and (f.position == g.position).all()
                for f, g in zip(a.feet, b.feet))
@@ -383,7 +382,8 @@ def same_window(a: PreviewWindow, b: PreviewWindow) -> bool:
 # ---- the state as numbers ------------------------------------------------------------------
 _FOOT = 5  # x, y, z, yaw, side (+1 left, -1 right)
 _HEAD = 3 + 2 * _FOOT + 1  # phase, step, phase_start, left, right, has_window
-_WINDOW = 11  # step, n_feet, final, t_ds, alpha_ds_ini, alpha_ht, t_initial_transfer, foot (4)
+_TIMING = 3  # where the window's PlanTiming fields start (PLAN_TIMING_FIELDS, in their order)
+_WINDOW = _TIMING + len(PLAN_TIMING_FIELDS) + 4  # step, n_feet, final, the timing, foot (4)
 _TAIL = 3  # offset, stopped, touchdown_lag (touchdown detection), after the window's durations
 
 
@@ -406,9 +406,8 @@ def encode_state(s: WalkingState, capacity: int) -> np.ndarray:
     if w is not None:
         out[_HEAD - 1] = 1.0
         g = w.foot
-        out[_HEAD:_HEAD + _WINDOW] = (w.step, len(w.feet), float(w.final), w.t_ds, w.alpha_ds_ini, w.alpha_ht,
-                                      w.t_initial_transfer, g.length, g.width, g.heel_ecmp_offset,
-                                      g.toe_ecmp_offset)
+        out[_HEAD:_HEAD + _WINDOW] = (w.step, len(w.feet), float(w.final), *timing_values(w), g.length,
+                                      g.width, g.heel_ecmp_offset, g.toe_ecmp_offset)
         feet = _HEAD + _WINDOW
         for i, f in enumerate(w.feet):
             out[feet + _FOOT * i: feet + _FOOT * (i + 1)] = _foot_numbers(f)
@@ -432,8 +431,8 @@ def decode_state(v: np.ndarray) -> WalkingState:
             step=int(round(h[0])), feet=tuple(_foothold(v[feet + _FOOT * i: feet + _FOOT * (i + 1)])
                                               for i in range(n)),
             support_durations=tuple(float(d) for d in v[durations:durations + n_dur]), final=final,
-            t_ds=float(h[3]), alpha_ds_ini=float(h[4]), alpha_ht=float(h[5]), foot=FootGeometry(*h[7:11]),
-            t_initial_transfer=float(h[6]))
+            foot=FootGeometry(*h[_TIMING + len(PLAN_TIMING_FIELDS):_WINDOW]),
+            **{name: float(x) for name, x in zip(PLAN_TIMING_FIELDS, h[_TIMING:])})
     return WalkingState(Phase(int(round(v[0]))), int(round(v[1])), float(v[2]), _foothold(v[3:3 + _FOOT]),
                         _foothold(v[3 + _FOOT:3 + 2 * _FOOT]), window, float(v[-3]), bool(v[-2] > 0.5),
                         float(v[-1]))
