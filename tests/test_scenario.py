@@ -294,6 +294,41 @@ def test_pip_scenarios(tmp_path):
         assert info.value.field == f"{path}: {key}", text
 
 
+@pytest.mark.parametrize("text, key, words", [
+    ("pip:\n  step_adjustment: 3\n", "pip.step_adjustment", "true or false"),
+    ("pip:\n  force_direction: [0, 1, x]\n", "pip.force_direction[2]", "must be a number"),
+    ("pip:\n  force_direction: [0, 1]\n", "pip.force_direction", "must have 3 items"),
+    ("pip:\n  n_steps: 10000000\n", "pip.n_steps", "[-1e6, 1e6]"),
+    ("pip:\n  k_xi: .inf\n", "pip.k_xi", "finite"),  # inf only where the field allows it
+    ("pip:\n  t_settle: .inf\n", "pip.t_settle", "finite"),
+    ("pip:\n  replan_tolerance: .nan\n", "pip.replan_tolerance", "NaN"),
+    ("pip:\n  replan_tolerance: -.inf\n", "pip.replan_tolerance", "> 0"),
+    ("name: 3\npip: {}\n", "name", "string"),
+])
+def test_a_pip_file_with_a_bad_value_names_the_field(tmp_path, text, key, words):
+    """The PIP files go through the scenario's checker (formats/yaml_types.check_schema) with
+    the rules of each field."""
+    path = tmp_path / "p.yaml"
+    path.write_text(text)
+    with pytest.raises(InvalidInputError) as info:
+        load_pip_scenario(path)
+    assert info.value.field == f"{path}: {key}" and words in str(info.value)
+
+
+def test_a_pip_file_may_set_replan_tolerance_to_inf(tmp_path):
+    """``replan_tolerance: .inf`` (adjust once per step, the paper) is the one float a PIP file
+    may set to inf; the loaded value is the float inf (through yaml_load_typed)."""
+    path = tmp_path / "p.yaml"
+    path.write_text("pip:\n  replan_tolerance: .inf\n  k_xi: 3\n")
+    _, params = load_pip_scenario(path)
+    assert params.replan_tolerance == math.inf and isinstance(params.k_xi, float) and params.k_xi == 3.0
+
+
+def test_a_scenario_number_is_never_inf():
+    error = _field({"controller": {"k_xi": math.inf}})
+    assert error.field == "bad.yaml: controller.k_xi" and "finite" in str(error)
+
+
 # ---------------------------------------------------------------------------------------------
 # Property-based: malformed scenario dictionaries
 # ---------------------------------------------------------------------------------------------

@@ -2,20 +2,24 @@
 fields of :class:`dcm_drake.experiments.pip.PipScenarioParams`, checked and converted
 (tuples from lists, terrain paths relative to the file)."""
 
+# No "from __future__ import annotations": yaml_load_typed needs real (non-string) type hints.
+
 import dataclasses
-import math
 import re
-import types
-import typing
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Union
+
+from pydrake.common.yaml import yaml_dump, yaml_load_typed
 
 from dcm_drake.errors import InvalidInputError
 from dcm_drake.experiments.pip import PipScenarioParams
+from dcm_drake.formats.yaml_types import check_schema, mirror, source_fields
 from dcm_drake.scenario.schema import Scenario
-from dcm_drake.scenario.yaml_io import apply_override, read_yaml
+from dcm_drake.scenario.yaml_io import _one_line, apply_override, read_yaml
 
 PIP_TOP_KEYS = ("name", "description", "pip")
+PIP_INT_CAP = 10 ** 6
+"""The magnitude cap of a PIP scenario's integers (``n_steps``, ``n_preview``)."""
 
 
 def load_pip_scenario(path: str | Path | None = None, overrides=(), *, where: str | None = None):
@@ -37,44 +41,52 @@ def load_pip_scenario(path: str | Path | None = None, overrides=(), *, where: st
     return pip_params_from_data(data, where=where, base_dir=base, default_name=stem)
 
 
-def pip_params_from_data(data, *, where: str = "pip", base_dir=None, default_name: str = "pip"):
+Pip = mirror(PipScenarioParams, "Pip", "The ``pip`` section of a PIP scenario file (tuples as lists; "
+             "``terrain``: ``flat``, ``\"\"`` for the default terrain, or a terrain YAML relative to the file)",
+             hints={"terrain": str}, module=__name__,
+             rules={"replan_tolerance": {"allow_inf": True},  # inf: adjust once per step (the paper)
+                    "n_steps": {"max_abs": PIP_INT_CAP}, "n_preview": {"max_abs": PIP_INT_CAP}})
 
-    if not isinstance(data, dict):
-        raise InvalidInputError(f"{where}: <top level>", f"must be a mapping (keys: {', '.join(PIP_TOP_KEYS)})",
-                                data)
-    for key in data:
-        if key not in PIP_TOP_KEYS:
-            hint = " (humanoid scenarios run with `dcm-walk walk`)" if key in {f.name for f in
-                                                                          dataclasses.fields(Scenario)} else ""
-            raise InvalidInputError(f"{where}: {key}", f"unknown key (expected one of: {', '.join(PIP_TOP_KEYS)})"
-                                    + hint)
-    for key in ("name", "description"):
-        if key in data and not isinstance(data[key], str):
-            raise InvalidInputError(f"{where}: {key}", "must be a string", data[key])
-    values = data.get("pip", {})
-    if values is None:
-        values = {}
-    if not isinstance(values, dict):
-        raise InvalidInputError(f"{where}: pip", "must be a mapping of PipScenarioParams fields", values)
-    hints = typing.get_type_hints(PipScenarioParams)
-    fields = {f.name: f for f in dataclasses.fields(PipScenarioParams) if f.init}
-    kwargs = {}
-    for key, value in values.items():
-        if key not in fields:
-            raise InvalidInputError(f"{where}: pip.{key}", f"unknown key (expected one of: {', '.join(fields)})")
-        kwargs[key] = _pip_value(hints[key], value, where, f"pip.{key}")
-    terrain = kwargs.get("terrain")
-    if isinstance(terrain, str):
-        if terrain == "":
-            kwargs.pop("terrain")
-        elif terrain != "flat":
-            p = Path(terrain)
-            if not p.is_absolute() and base_dir is not None:
-                p = Path(base_dir) / p
-            if not p.is_file():
-                raise InvalidInputError(f"{where}: pip.terrain", "terrain file not found ('flat', '' for the "
-                                        "default terrain, or a terrain YAML)", terrain)
-            kwargs["terrain"] = str(p)
+
+@dataclass
+class PipFile:
+    """A PIP scenario file: ``name``, ``description`` and the ``pip`` section."""
+
+    name: str = ""
+    description: str = ""
+    pip: Pip = field(default_factory=Pip)
+
+
+def pip_params_from_data(data, *, where: str = "pip", base_dir=None, default_name: str = "pip"):
+    """``(name, PipScenarioParams)`` from the untyped content of a PIP scenario file: checked
+    (:func:`~dcm_drake.formats.yaml_types.check_schema`), loaded with ``yaml_load_typed``,
+    converted. Raises :class:`InvalidInputError` for bad input and nothing else of its own."""
+    if isinstance(data, dict):
+        humanoid = {f.name for f in dataclasses.fields(Scenario)} - set(PIP_TOP_KEYS)
+        for key in data:
+            if key in humanoid:
+                raise InvalidInputError(f"{where}: {key}", f"unknown key (expected one of: {', '.join(PIP_TOP_KEYS)})"
+                                        " (humanoid scenarios run with `dcm-walk walk`)")
+        if data.get("pip", {}) is None:
+            data = dict(data, pip={})
+    check_schema(PipFile, data, where)
+    try:
+        typed = yaml_load_typed(schema=PipFile, data=yaml_dump(data), allow_yaml_with_no_schema=False,
+                                allow_schema_with_no_yaml=True)
+    except Exception as error:  # the schema check above should have caught it
+        raise InvalidInputError(where, f"does not match the PIP scenario schema: {_one_line(error)}") from None
+    kwargs = source_fields(typed.pip)
+    terrain = kwargs["terrain"]
+    if terrain == "":
+        kwargs.pop("terrain")
+    elif terrain != "flat" and "terrain" in data.get("pip", {}):
+        p = Path(terrain)
+        if not p.is_absolute() and base_dir is not None:
+            p = Path(base_dir) / p
+        if not p.is_file():
+            raise InvalidInputError(f"{where}: pip.terrain", "terrain file not found ('flat', '' for the "
+                                    "default terrain, or a terrain YAML)", terrain)
+        kwargs["terrain"] = str(p)
     try:
         params = PipScenarioParams(**kwargs)
         params.load_terrain()
@@ -83,48 +95,4 @@ def pip_params_from_data(data, *, where: str = "pip", base_dir=None, default_nam
         if field_name == error.field:
             raise InvalidInputError(f"{where}: pip", str(error)) from None
         raise InvalidInputError(f"{where}: {field_name}", error.bound, error.value) from None
-    return data.get("name") or default_name, params
-
-
-def _pip_value(hint, value, where: str, key: str):
-    """Check and convert one YAML value for a PipScenarioParams field (tuples from lists)."""
-    origin, args = typing.get_origin(hint), typing.get_args(hint)
-    if origin in (Union, types.UnionType):
-        if value is None and type(None) in args:
-            return None
-        options = [a for a in args if a is not type(None)]
-        errors = []
-        for option in options:
-            try:
-                return _pip_value(option, value, where, key)
-            except InvalidInputError as error:
-                errors.append(error.bound)
-        raise InvalidInputError(f"{where}: {key}", " or ".join(dict.fromkeys(errors)), value)
-    if origin is tuple:
-        if not isinstance(value, list):
-            raise InvalidInputError(f"{where}: {key}", f"must be a list of {len(args)} numbers", value)
-        items = args if not (len(args) == 2 and args[1] is Ellipsis) else (args[0],) * len(value)
-        if len(value) != len(items):
-            raise InvalidInputError(f"{where}: {key}", f"must have {len(items)} items", value)
-        return tuple(_pip_value(a, v, where, f"{key}[{i}]") for i, (a, v) in enumerate(zip(items, value)))
-    if hint is float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise InvalidInputError(f"{where}: {key}", "must be a number", value)
-        if math.isnan(value):
-            raise InvalidInputError(f"{where}: {key}", "must not be NaN", value)
-        return float(value)
-    if hint is int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise InvalidInputError(f"{where}: {key}", "must be an integer", value)
-        if abs(value) > 10 ** 6:
-            raise InvalidInputError(f"{where}: {key}", "must lie in [-1e6, 1e6]", value)
-        return value
-    if hint is bool:
-        if not isinstance(value, bool):
-            raise InvalidInputError(f"{where}: {key}", "must be true or false", value)
-        return value
-    if hint is str:
-        if not isinstance(value, str):
-            raise InvalidInputError(f"{where}: {key}", "must be a string", value)
-        return value
-    raise InvalidInputError(f"{where}: {key}", "cannot be set from a scenario file", value)
+    return typed.name or default_name, params

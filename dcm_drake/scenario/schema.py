@@ -5,9 +5,7 @@
 
 # No "from __future__ import annotations": yaml_load_typed needs real (non-string) type hints.
 
-import dataclasses
 import functools
-import typing
 from dataclasses import dataclass, field
 from typing import Union
 
@@ -18,6 +16,7 @@ from dcm_drake.core.force_mapping import QpWeights, TaskGains
 from dcm_drake.core.generators import GENERATORS
 from dcm_drake.core.sensing import TYPICAL, SensorSettings
 from dcm_drake.core.settings import ENGINES, SOLVER_BACKENDS, WalkSettings
+from dcm_drake.formats.yaml_types import mirror, source_fields  # noqa: F401 - source_fields: the setup's
 
 GENERATOR_CHOICES = tuple(GENERATORS)
 SOLVER_CHOICES = SOLVER_BACKENDS
@@ -29,48 +28,7 @@ MAX_STEPS = 1000
 SEED_MAX = 2 ** 63 - 1
 
 
-def _yaml_type(hint):
-    """The type ``yaml_load_typed`` fills for a field of type ``hint``: a tuple is a list."""
-    if typing.get_origin(hint) is tuple:
-        (item,) = {a for a in typing.get_args(hint) if a is not Ellipsis}
-        return list[item]
-    return hint
-
-
-def _mirror(source, name: str, doc: str, *, names=None, exclude=(), first=(), defaults=None):
-    """A plain (non-frozen, real type hints) dataclass with the fields of the dataclass
-    ``source`` (those in ``names`` if given, none of ``exclude``), their types as YAML
-    types and their defaults: the YAML section stays in step with ``source``. ``first``:
-    ``(name, type, field)`` of fields of its own, before those."""
-    hints = typing.get_type_hints(source)
-    fields = list(first)
-    for f in dataclasses.fields(source):
-        if not f.init or f.name in exclude or (names is not None and f.name not in names):
-            continue
-        hint = _yaml_type(hints[f.name])
-        default = f.default if f.default is not dataclasses.MISSING else f.default_factory()
-        default = (defaults or {}).get(f.name, default)
-        if hint is float:
-            default = float(default)
-        if isinstance(default, (list, tuple)):
-            fields.append((f.name, hint, field(default_factory=functools.partial(list, default))))
-        else:
-            fields.append((f.name, hint, field(default=default)))
-    missing = set(names or ()) - {f[0] for f in fields}
-    if missing:  # pragma: no cover - a renamed field of the source
-        raise TypeError(f"{source.__name__} has no fields {sorted(missing)}")
-    cls = dataclasses.make_dataclass(name, fields)
-    cls.__module__ = __name__
-    cls.__doc__ = f"{doc} (:class:`{source.__module__}.{source.__name__}`; defaults from it)."
-    cls._source = source
-    return cls
-
-
-def source_fields(section) -> dict:
-    """The values of a :func:`_mirror` section that are fields of its source, as the source
-    takes them (lists as tuples): ``section._source(**source_fields(section))``."""
-    names = {f.name for f in dataclasses.fields(section._source)}
-    return {k: tuple(v) if isinstance(v, list) else v for k, v in dataclasses.asdict(section).items() if k in names}
+_mirror = functools.partial(mirror, module=__name__)
 
 
 Foot = _mirror(FootGeometry, "Foot", "The plan's foot geometry [m]")
