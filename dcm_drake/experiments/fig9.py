@@ -6,6 +6,7 @@ The paper does not give every parameter of this example; the ones used here
 
 from __future__ import annotations
 
+import functools
 import math
 from pathlib import Path
 
@@ -14,8 +15,10 @@ from matplotlib.patches import Rectangle
 
 from dcm_drake.core.dcm import external_force_from_ecmp
 from dcm_drake.core.dcm_trajectory import DcmTrajectory, plan_dcm_trajectory
-from dcm_drake.core.footstep_plan import FootGeometry, FootstepPlan, straight_walk
+from dcm_drake.core.footstep_plan import FootGeometry, FootstepPlan
 from dcm_drake.core.walking_phases import support_switch_times
+from dcm_drake.scenario.files import SCENARIO_DIR, load_scenario
+from dcm_drake.scenario.setup import walk_setup
 from dcm_drake.visualization.figures import subplots
 
 MASS = 60.0
@@ -31,13 +34,20 @@ PAPER_TABLE = {  # as printed: F_ext,x,max [N], xi_dot_x,max [m/s], x_dot_com,ma
 METRICS = ("F_ext_x_max", "dcm_vel_x_max", "com_vel_x_max")
 
 
-def fig9_plan() -> FootstepPlan:
-    """Four 0.5 m steps, right foot first, width 0.2 m, t_step 0.8 s, t_DS 0.2 s,
-    alpha 0.5, heel/toe eCMPs at the foot centre -/+ 0.075 m, IT 0.8 s."""
-    return straight_walk(4, 0.5, 0.2, first_foot="right", t_step=0.8, t_ds=0.2, alpha_ds_ini=0.5,
-                         alpha_ht=0.5, t_initial_transfer=0.8,
-                         foot=FootGeometry(length=0.15, width=0.1, heel_ecmp_offset=-0.075,
-                                           toe_ecmp_offset=0.075))
+FIG9_SCENARIO = SCENARIO_DIR / "fig9.yaml"
+"""The Fig. 9 plan, written once: the ``fig9`` scenario (``dcm-walk walk fig9``)."""
+
+PAPER_FOOT = FootGeometry(length=0.15, width=0.1, heel_ecmp_offset=-0.075, toe_ecmp_offset=0.075)
+"""The foot of the paper's table: 0.15 m long, heel/toe eCMPs at the centre -/+ 0.075 m (the
+walking robot's is its own, 0.22 m)."""
+
+
+@functools.lru_cache(maxsize=4)
+def fig9_plan(foot: FootGeometry = PAPER_FOOT) -> FootstepPlan:
+    """The plan of the ``fig9`` scenario (four 0.5 m steps, right foot first, width 0.2 m,
+    t_step 0.8 s, t_DS 0.2 s, alpha 0.5, IT 0.8 s), built as ``dcm-walk walk fig9`` builds it,
+    with ``foot`` (default: the paper's 0.15 m foot)."""
+    return walk_setup(load_scenario(FIG9_SCENARIO)).plan.replace(foot=foot)
 
 
 def fig9_trajectories(plan: FootstepPlan | None = None) -> dict[str, DcmTrajectory]:

@@ -1,7 +1,8 @@
 # The plan of Fig. 9 (Section IV-D) walked by the humanoid: four 0.5 m steps, right foot
 # first, width 0.2 m, t_step 0.8 s, t_DS 0.2 s, alpha 0.5, a 0.8 s initial transfer.
-# (The analytic comparison of the three generators is `dcm-walk fig9`; the robot's own
-# 0.22 m foot is used here, not the 0.15 m foot of the table.)
+# The one definition of this plan: `dcm-walk fig9` (the analytic comparison of the three
+# generators, experiments/fig9.py) builds it from this file with the table's 0.15 m foot;
+# the walk uses the robot's own 0.22 m foot.
 #   dcm-walk walk fig9 --generator disc|cds|ht --plots out/fig9_walk
 name: fig9
 description: The Fig. 9 plan (four 0.5 m steps) on the humanoid, heel-to-toe generator.
