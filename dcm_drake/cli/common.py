@@ -31,9 +31,20 @@ class _Formatter(argparse.RawDescriptionHelpFormatter):
     pass
 
 
-def _add_common(p: argparse.ArgumentParser, *, plots: str, log: str | None, out: str, quiet: str) -> None:
+def add_command(sub, name: str, help: str, description: str, func) -> argparse.ArgumentParser:
+    """The parser of ``dcm-walk NAME`` (``description`` as written, line breaks kept) that runs
+    ``func(args)``."""
+    p = sub.add_parser(name, help=help, formatter_class=_Formatter, description=description)
+    p.set_defaults(func=func)
+    return p
+
+
+def _add_common(p: argparse.ArgumentParser, *, plots: str | None, log: str | None, out: str, quiet: str) -> None:
+    """The ``output`` group: ``--plots`` and ``--log`` (where the command has them, i.e. given
+    their help), ``--out``, ``--quiet``, ``--debug``."""
     g = p.add_argument_group("output")
-    g.add_argument("--plots", type=Path, metavar="DIR", help=plots)
+    if plots:
+        g.add_argument("--plots", type=Path, metavar="DIR", help=plots)
     if log:
         g.add_argument("--log", type=Path, metavar="FILE", help=log)
     g.add_argument("--out", type=Path, metavar="DIR", help=out)
@@ -61,6 +72,13 @@ class _Output:
     def print_written(self) -> None:
         for path in self.written:
             print(f"wrote {path}")
+
+    def finish(self, result: str, written=()) -> None:
+        """The end of a command: ``result``, then every path written (``written`` and those before)."""
+        self.result(result)
+        for path in written:
+            self.wrote(path)
+        self.print_written()
 
 
 # ---- checks of options (before anything runs) --------------------------------------------------

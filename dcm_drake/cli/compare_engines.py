@@ -5,14 +5,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from dcm_drake.cli.common import (
-    EXIT_FELL,
-    EXIT_OK,
-    _Formatter,
-    _Output,
-    _overrides,
-    check_outputs,
-)
+from dcm_drake.cli.common import EXIT_FELL, EXIT_OK, _add_common, _Output, _overrides, add_command, check_outputs
 from dcm_drake.core.settings import ENGINES
 from dcm_drake.experiments.engine_comparison import (
     Entry,
@@ -23,26 +16,22 @@ from dcm_drake.experiments.engine_comparison import (
 
 
 def add_compare_engines_parser(sub) -> None:
-    p = sub.add_parser(
-        "compare-engines", help="each scenario on both physics engines (Drake SAP, MuJoCo): one table",
-        formatter_class=_Formatter, description=(
+    p = add_command(
+        sub, "compare-engines", "each scenario on both physics engines (Drake SAP, MuJoCo): one table", (
             "Walk each scenario with simulation.engine: drake and with mujoco (pip install\n"
             "'dcm_drake[mujoco]') and print one markdown table, the engines side by side: walked,\n"
             "steps, DCM error, foothold error, QP failures, largest one-tick change of a vertical\n"
             "foot force, wall time.\n\n"
             "SCENARIO: NAME[@ROBOT][,KEY=VALUE...], e.g. flat, stairs, flat@talos,\n"
             "'flat,plan.n_steps=0,simulation.duration=5' (standing 5 s; values without commas).\n"
-            "Exit status 0: every run walked; 1: a run fell or missed a step; 2: bad input."))
+            "Exit status 0: every run walked; 1: a run fell or missed a step; 2: bad input."), cmd_compare_engines)
     p.add_argument("scenarios", nargs="+", metavar="SCENARIO", help="scenarios to compare (see above)")
     p.add_argument("--engine", action="append", dest="engines", choices=ENGINES, metavar="ENGINE",
                    help=f"only these engines (repeatable; default: {' and '.join(ENGINES)})")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", dest="overrides",
                    help="override a scenario key in every scenario (repeatable)")
-    g = p.add_argument_group("output")
-    g.add_argument("--out", type=Path, metavar="DIR", help="write DIR/compare_engines.json and compare_engines.md")
-    g.add_argument("--quiet", action="store_true", help="no progress notes (the table is still printed)")
-    g.add_argument("--debug", action="store_true", help="print the traceback of an error (bad input too)")
-    p.set_defaults(func=cmd_compare_engines)
+    _add_common(p, plots=None, log=None, out="write DIR/compare_engines.json and compare_engines.md",
+                quiet="no progress notes (the table is still printed)")
 
 
 def cmd_compare_engines(args) -> int:
@@ -51,9 +40,5 @@ def cmd_compare_engines(args) -> int:
     entries = [Entry.parse(text) for text in args.scenarios]
     comparison = compare_engines(entries, engines=tuple(args.engines or ENGINES), overrides=_overrides(args),
                                  progress=out.note)
-    out.result(markdown_table(comparison).rstrip())
-    if args.out is not None:
-        for path in write_comparison(comparison, args.out):
-            out.wrote(path)
-    out.print_written()
+    out.finish(markdown_table(comparison).rstrip(), write_comparison(comparison, args.out) if args.out else ())
     return EXIT_OK if all(row["walked"] for row in comparison["rows"]) else EXIT_FELL

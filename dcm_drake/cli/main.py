@@ -38,6 +38,7 @@ from dcm_drake.cli.common import (
     _add_common,
     _Formatter,
     _Parser,
+    add_command,
 )
 from dcm_drake.cli.compare_engines import add_compare_engines_parser
 from dcm_drake.cli.robot import add_robot_command
@@ -56,14 +57,13 @@ def build_parser() -> argparse.ArgumentParser:
     sub.required = True
 
     # ---- walk ------------------------------------------------------------------------------
-    p = sub.add_parser(
-        "walk", help="the torque-controlled humanoid walks a scenario (flat, stairs, rough, ... or a file)",
-        formatter_class=_Formatter, description=(
+    p = add_command(
+        sub, "walk", "the torque-controlled humanoid walks a scenario (flat, stairs, rough, ... or a file)", (
             "Simulate the humanoid walking a scenario: a shipped one by name or a scenario YAML file\n"
             "(schema: dcm_drake/scenario/schema.py; print a scenario with every key: --print-scenario).\n"
             f"Shipped scenarios: {', '.join(shipped)} (files in {_shipped_dir()}).\n\n"
             "The run ends with the walk summary (the walk_summary.json figures) and the paths of\n"
-            "what it wrote. Exit status 0: walked; 1: the robot fell; 2: bad input."))
+            "what it wrote. Exit status 0: walked; 1: the robot fell; 2: bad input."), cmd_walk)
     p.add_argument("name", nargs="?", metavar="SCENARIO",
                    help=f"a shipped scenario ({', '.join(shipped)}) or a scenario file (default: flat)")
     g = p.add_argument_group("scenario")
@@ -107,18 +107,16 @@ def build_parser() -> argparse.ArgumentParser:
                 out="write walk_summary.json (the summary) and scenario.yaml (the scenario as run)",
                 quiet="no progress display and no notes (the summary and written paths are still printed); "
                 "progress is shown only on a terminal anyway")
-    p.set_defaults(func=cmd_walk)
 
     # ---- pip -------------------------------------------------------------------------------
-    p = sub.add_parser(
-        "pip", help="Section VIII-A: the point-mass walker with step adjustment under perturbations",
-        formatter_class=_Formatter, description=(
+    p = add_command(
+        sub, "pip", "Section VIII-A: the point-mass walker with step adjustment under perturbations", (
             "The prismatic inverted pendulum walks over 3-D terrain with eCMP projection and step\n"
             "adjustment under the paper's unknown force and pushes (Figs. 13-15), with and without\n"
             "step adjustment. Scenario file: scenarios/pip.yaml (keys: the fields of\n"
             "dcm_drake.experiments.pip.PipScenarioParams under 'pip:').\n\n"
             "Exit status 0: the walk with step adjustment (or the only walk run) did not fall;\n"
-            "1: it fell; 2: bad input."))
+            "1: it fell; 2: bad input."), experiments.cmd_pip)
     g = p.add_argument_group("scenario")
     g.add_argument("--scenario", metavar="FILE.yaml", help="a PIP scenario file (default: the paper's values, "
                    "scenarios/pip.yaml)")
@@ -144,27 +142,23 @@ def build_parser() -> argparse.ArgumentParser:
                 "log's components)",
                 out="write pip_summary.json (and pip_sweeps.json with --sweeps)",
                 quiet="no notes (the summary and written paths are still printed)")
-    p.set_defaults(func=experiments.cmd_pip)
 
     # ---- fig9 ------------------------------------------------------------------------------
-    p = sub.add_parser(
-        "fig9", help="Fig. 9, Fig. 10 and the table of Section IV-D: the three DCM generators compared",
-        formatter_class=_Formatter, description=(
+    p = add_command(
+        sub, "fig9", "Fig. 9, Fig. 10 and the table of Section IV-D: the three DCM generators compared", (
             "The discontinuous, continuous double support and heel-to-toe generators on the plan of\n"
             "Fig. 9 (reference trajectories, no simulation): prints the table of Section IV-D.\n"
-            "To walk this plan with the humanoid: dcm-walk walk fig9 --generator ht."))
+            "To walk this plan with the humanoid: dcm-walk walk fig9 --generator ht."), experiments.cmd_fig9)
     _add_common(p, plots="write fig9.png (DCM, VRP, CoM, force over time) and fig10.png (top view)",
                 log="write the sampled references: .csv (t, generator, dcm, dcm_vel, vrp, com, com_vel, "
                 "f_ext; the format of fig9_samples.csv) or .npz (one array per generator and column)",
                 out="write fig9_table.json", quiet="print only the table and the written paths")
-    p.set_defaults(func=experiments.cmd_fig9)
 
     # ---- robustness ------------------------------------------------------------------------
-    p = sub.add_parser(
-        "robustness", help="Section VI: stability and robustness of DCM tracking (Figs. 11, 12)",
-        formatter_class=_Formatter, description=(
+    p = add_command(
+        sub, "robustness", "Section VI: stability and robustness of DCM tracking (Figs. 11, 12)", (
             "Linearizes and simulates the DCM tracking loop with Drake for each gain k_xi and\n"
-            "compares with the closed forms of Section VI (eqs. 33, 40, 43, 45-52)."))
+            "compares with the closed forms of Section VI (eqs. 33, 40, 43, 45-52)."), experiments.cmd_robustness)
     g = p.add_argument_group("parameters")
     g.add_argument("--k-xi", type=float, action="append", dest="k_xi", metavar="K",
                    help="DCM gain [1/s], repeatable (default: 1 2 3 5 10)")
@@ -181,22 +175,16 @@ def build_parser() -> argparse.ArgumentParser:
     _add_common(p, plots="write fig11.png (eigenvalues over k_f, critical k_f over k_xi) and fig12.png "
                 "(eigenvalues over the mass error)", log=None, out="write robustness.json",
                 quiet="print only the table and the written paths")
-    p.set_defaults(func=experiments.cmd_robustness)
 
     # ---- bench -----------------------------------------------------------------------------
     sections = list(experiments.bench_sections())
-    p = sub.add_parser(
-        "bench", help="performance figures next to peers measured in the same run",
-        formatter_class=_Formatter, description=(
+    p = add_command(
+        sub, "bench", "performance figures next to peers measured in the same run", (
             "Runs the benchmark sections of dcm_drake.experiments.benchmark (the same as\n"
-            f"diagrams/benchmark.py): {', '.join(sections)}."))
+            f"diagrams/benchmark.py): {', '.join(sections)}."), experiments.cmd_bench)
     p.add_argument("--only", choices=sections, action="append", metavar="SECTION",
                    help=f"run only this section (repeatable; one of {', '.join(sections)})")
-    g = p.add_argument_group("output")
-    g.add_argument("--out", type=Path, metavar="DIR", help="write DIR/bench.json")
-    g.add_argument("--quiet", action="store_true", help="print only the written paths")
-    g.add_argument("--debug", action="store_true", help="print the traceback of an error (bad input too)")
-    p.set_defaults(func=experiments.cmd_bench)
+    _add_common(p, plots=None, log=None, out="write DIR/bench.json", quiet="print only the written paths")
 
     # ---- sweep -----------------------------------------------------------------------------
     add_sweep_parser(sub)

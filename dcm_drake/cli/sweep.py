@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from dcm_drake.cli.common import EXIT_OK, _Formatter, _Output, check_outputs
+from dcm_drake.cli.common import EXIT_OK, _add_common, _Output, add_command, check_outputs
 from dcm_drake.core.sensing import typical_sensors
 from dcm_drake.core.settings import ENGINES
 from dcm_drake.engines.mujoco_model import INSTALL_HINT as MUJOCO_INSTALL_HINT
@@ -25,9 +25,8 @@ SWEEP_DEFAULT_RUNS = {"pushes": 200, "model-error": 100, "sensing": 1}
 
 def add_sweep_parser(sub) -> None:
 
-    p = sub.add_parser(
-        "sweep", help="Monte Carlo statistics: random pushes or model errors, success rates and plots",
-        formatter_class=_Formatter, description=(
+    p = add_command(
+        sub, "sweep", "Monte Carlo statistics: random pushes or model errors, success rates and plots", (
             "Monte Carlo sweeps (dcm_drake.experiments.sweeps): many runs of one scenario, each run's\n"
             "parameters drawn from its seed, success rates per parameter bin.\n\n"
             "  pushes       one push per run on a straight flat walk: impulse uniform in bins, horizontal\n"
@@ -42,7 +41,7 @@ def add_sweep_parser(sub) -> None:
             "               sensors' delay (0, 2, 5, 10, 20 ms) x noise scale (0, 1, 3, 10): per cell the\n"
             "               4-step walk and a 20 N s push (serial backend; --runs per cell, default 1)\n\n"
             "Run i's seed is the i-th draw of pydrake's RandomGenerator(--seed): the same runs on every\n"
-            "backend. Exit status 0: the sweep ran (falls are its data); 2: bad input."))
+            "backend. Exit status 0: the sweep ran (falls are its data); 2: bad input."), cmd_sweep)
     p.add_argument("sweep", choices=("pushes", "model-error", "sensing"), metavar="SWEEP",
                    help="pushes, model-error or sensing")
     g = p.add_argument_group("sweep")
@@ -74,15 +73,11 @@ def add_sweep_parser(sub) -> None:
     g.add_argument("--scheduler", metavar="ADDRESS",
                    help="--backend dask only: the address of a running dask scheduler (tcp://HOST:PORT); its "
                    "workers need dcm_drake installed (default: a LocalCluster of --jobs workers on this machine)")
-    g = p.add_argument_group("output")
-    g.add_argument("--out", type=Path, metavar="DIR",
-                   help="write DIR/sweep.json (every run's seed, parameters and outcome; the rate tables; timing) "
-                   "and DIR/sweep.png (success rate vs impulse and a polar plot of the direction sectors; for "
-                   "model-error the (d_m, k_f) plane with the analytic boundary)")
-    g.add_argument("--quiet", action="store_true", help="no progress lines (the rate tables and written paths are "
-                   "still printed)")
-    g.add_argument("--debug", action="store_true", help="print the traceback of an error (bad input too)")
-    p.set_defaults(func=cmd_sweep)
+    _add_common(p, plots=None, log=None,
+                out="write DIR/sweep.json (every run's seed, parameters and outcome; the rate tables; timing) "
+                "and DIR/sweep.png (success rate vs impulse and a polar plot of the direction sectors; for "
+                "model-error the (d_m, k_f) plane with the analytic boundary)",
+                quiet="no progress lines (the rate tables and written paths are still printed)")
 
 
 def check_scheduler_address(value: str | None) -> None:
@@ -157,11 +152,7 @@ def cmd_sweep(args) -> int:
 
     sweep = run_sweep(args.sweep, args.model, runs, args.seed, backend=args.backend, jobs=args.jobs,
                       scheduler=args.scheduler, scenarios=scenarios, progress=progress)
-    out.result(format_rates(sweep))
-    if args.out:
-        for path in write_sweep(sweep, args.out):
-            out.wrote(path)
-    out.print_written()
+    out.finish(format_rates(sweep), write_sweep(sweep, args.out) if args.out else ())
     return EXIT_OK
 
 
@@ -185,9 +176,5 @@ def _cmd_sensing(args, out: _Output) -> int:
                  f"({result.get('cpu_s', 0.0):.1f} s CPU)")
 
     sweep = run_sensing_sweep(runs, args.seed, progress=progress)
-    out.result(format_sensing(sweep))
-    if args.out:
-        for path in write_sensing_sweep(sweep, args.out):
-            out.wrote(path)
-    out.print_written()
+    out.finish(format_sensing(sweep), write_sensing_sweep(sweep, args.out) if args.out else ())
     return EXIT_OK
