@@ -186,22 +186,15 @@ class PushSpec:
     _required = ("t_start", "duration", "force")
 
 
-@dataclass
-class ForceWindowSpec:
-    """A constant force ``force`` [N] (world frame) from ``t_start`` to ``t_end`` [s], at
-    ``point`` [m] (body frame) of the robot's body ``body`` (null: the torso, at its
-    origin). ``known: true``: the controller is told (it enters the eCMP / VRP and the
-    force QP's wrench balance, Sec. II); ``false``: a surprise, met by the DCM feedback
-    alone (eq. 43) or by ``controller.external_force_observer``."""
-
-    t_start: float = 0.0
-    t_end: float = 0.0
-    force: list[float] = field(default_factory=list)
-    body: str | None = None
-    point: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
-    known: bool = False
-
-    _required = ("t_start", "t_end", "force")
+ForceWindowSpec = _mirror(
+    PushSpec, "ForceWindowSpec",
+    "A constant force ``force`` [N] (world frame) from ``t_start`` to ``t_end`` [s], at ``point`` [m] (body "
+    "frame) of the robot's body ``body`` (null: the torso, at its origin). ``known: true``: the controller is "
+    "told (it enters the eCMP / VRP and the force QP's wrench balance, Sec. II); ``false``: a surprise, met by "
+    "the DCM feedback alone (eq. 43) or by ``controller.external_force_observer``. A push given by its end",
+    exclude=("t_start", "duration"),
+    first=(("t_start", float, field(default=0.0)), ("t_end", float, field(default=0.0))))
+ForceWindowSpec._required = ("t_start", "t_end", "force")
 
 
 @dataclass
