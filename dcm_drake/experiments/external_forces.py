@@ -33,6 +33,16 @@ def _case(name: str, yaml: str, what: str, robot: str = "humanoid") -> None:
     CASES[name] = (yaml, robot, what)
 
 
+def _force_cases(prefix: str, template: str, what: str) -> None:
+    """``PREFIX_unknown``, ``PREFIX_observer`` (unknown, estimated by the external-force observer)
+    and ``PREFIX_known`` (the controller is told): ``template`` with ``{name}``, ``{observer}``,
+    ``{known}``."""
+    for variant, observer, known in (("unknown", "false", "false"), ("observer", "true", "false"),
+                                     ("known", "false", "true")):
+        _case(f"{prefix}_{variant}", template.format(name=f"{prefix}_{variant}", observer=observer, known=known),
+              what)
+
+
 _STAND = """
 name: {name}
 plan: !StraightWalk {{n_steps: 0}}
@@ -42,10 +52,8 @@ perturbations:
   force_windows:
     - {{t_start: 1.0, t_end: 6.0, force: [0.0, 30.0, 0.0], known: {known}}}
 """
-for _name, _obs, _known in (("stand_unknown", "false", "false"), ("stand_observer", "true", "false"),
-                            ("stand_known", "false", "true")):
-    _case(_name, _STAND.format(name=_name, observer=_obs, known=_known),
-          "standing, 30 N lateral on the torso from 1 s: stationary DCM error (mean over the last second) vs eq. (43)")
+_force_cases("stand", _STAND, "standing, 30 N lateral on the torso from 1 s: stationary DCM error (mean over the "
+             "last second) vs eq. (43)")
 
 _PULL = """
 name: {name}
@@ -55,10 +63,7 @@ perturbations:
   force_windows:
     - {{t_start: 3.0, t_end: 7.0, force: [0.0, 30.0, 0.0], known: {known}}}
 """
-for _name, _obs, _known in (("pull_unknown", "false", "false"), ("pull_observer", "true", "false"),
-                            ("pull_known", "false", "true")):
-    _case(_name, _PULL.format(name=_name, observer=_obs, known=_known),
-          "walking 10 x 0.3 m, 30 N lateral on the torso for 4 s: DCM error rms during the window")
+_force_cases("pull", _PULL, "walking 10 x 0.3 m, 30 N lateral on the torso for 4 s: DCM error rms during the window")
 
 _CARRY = """
 name: {name}
@@ -86,10 +91,7 @@ perturbations:
     - {{t_start: 3.05, t_end: 4.05, force: [40.0, 0.0, 0.0], body: l_forearm, point: [0.0, 0.0, -0.29],
        known: {known}}}
 """
-for _name, _obs, _known in (("hand_unknown", "false", "false"), ("hand_observer", "true", "false"),
-                            ("hand_known", "false", "true")):
-    _case(_name, _HAND.format(name=_name, observer=_obs, known=_known),
-          "walking, 40 N forward at the left hand for 1 s from a single support, step adjustment on")
+_force_cases("hand", _HAND, "walking, 40 N forward at the left hand for 1 s from a single support, step adjustment on")
 
 for _name, _obs in (("flat_off", "false"), ("flat_observer", "true")):
     _case(_name, f"name: {_name}\nplan: !StraightWalk {{n_steps: 10, step_length: 0.3}}\n"
