@@ -1,5 +1,6 @@
 """Footstep plans: constructors and one test per validation rule (named field and bound)."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -9,17 +10,24 @@ from hypothesis import strategies as st
 
 from dcm_drake.core.footstep_plan import (
     FIG17_HEIGHT_DIFFERENCES_CM,
+    PLAN_TIMING_FIELDS,
     FootGeometry,
     Foothold,
     FootstepPlan,
     PlanLimits,
+    PlanTiming,
     Side,
     on_height_field,
     stair_treads,
     stairs,
     straight_walk,
 )
+from dcm_drake.core.preview import PreviewWindow, preview_window
+from dcm_drake.core.steering import SteeringOptions
+from dcm_drake.core.walking_phases import Phase
 from dcm_drake.errors import InvalidInputError
+from dcm_drake.scenario.schema import Timing
+from dcm_drake.systems.walking_state_machine import WalkingState, decode_state, encode_state
 
 
 def base(**kw):
@@ -219,3 +227,29 @@ def test_random_invalid_plans_raise_named_error(plan, breaker):
     with pytest.raises(InvalidInputError) as e:
         BREAKERS[breaker](plan)
     assert e.value.field == "FootstepPlan." + EXPECTED_FIELD[breaker].format(n=plan.n_steps)
+
+
+# ---- the plan's timing: declared once (PlanTiming) ----------------------------------------------
+def test_the_timing_fields_are_plan_timing_s_everywhere():
+    """FootstepPlan, SteeringOptions, PreviewWindow and the scenario's ``timing`` section take their
+    timing fields from PlanTiming (same names, same defaults), and a plan built from another's
+    ``plan_timing()`` has its timing."""
+    defaults = {f.name: f.default for f in dataclasses.fields(PlanTiming)}
+    assert tuple(defaults) == PLAN_TIMING_FIELDS == ("t_ds", "alpha_ds_ini", "alpha_ht", "t_initial_transfer")
+    for cls in (FootstepPlan, SteeringOptions, PreviewWindow, Timing):
+        fields = {f.name: f for f in dataclasses.fields(cls)}
+        assert {name: fields[name].default for name in PLAN_TIMING_FIELDS} == defaults, cls.__name__
+    plan = base(t_ds=0.1, alpha_ds_ini=0.3, alpha_ht=0.7, t_initial_transfer=0.4)
+    again = FootstepPlan(plan.initial_left, plan.initial_right, plan.steps, plan.step_durations, **plan.plan_timing())
+    assert (again.t_ds, again.alpha_ds_ini, again.alpha_ht, again.t_initial_transfer) == (0.1, 0.3, 0.7, 0.4)
+
+
+def test_the_state_machine_stores_every_timing_field_of_its_window():
+    """The walking state machine's discrete state holds the latched window's PlanTiming fields:
+    encoding and decoding gives back each (distinct, non-default) value."""
+    plan = base(t_ds=0.1, alpha_ds_ini=0.3, alpha_ht=0.7, t_initial_transfer=0.4)
+    window = preview_window(plan, 2)
+    state = WalkingState(Phase.SINGLE_SUPPORT, 2, 1.2, plan.initial_left, plan.steps[0], window)
+    back = decode_state(encode_state(state, 4)).window
+    assert (back.t_ds, back.alpha_ds_ini, back.alpha_ht, back.t_initial_transfer) == (0.1, 0.3, 0.7, 0.4)
+    assert back.foot == plan.foot and back.support_durations == window.support_durations
