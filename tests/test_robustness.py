@@ -141,11 +141,19 @@ def test_kf_crit_imag_is_continuous_through_unit_gain():
     assert abs(closed.kf_crit_imag_printed((1 + 1e-6) / B, B) / closed.kf_crit_imag((1 + 1e-6) / B, B) - 1) > 1e-6
 
 
-@pytest.mark.xfail(strict=True, raises=InvalidInputError,
-                   reason="issue 27: kf_crit_imag raises for |k_xi b - 1| < 1e-12 although the form it uses there "
-                   "(27 d^2 / (b (2 w - B))) is regular at d = 1; core/robustness.py should return 27 / (4 b)")
-def test_kf_crit_imag_at_unit_gain_is_its_limit():
-    assert closed.kf_crit_imag(1.0 / B, B) == pytest.approx(27.0 / (4.0 * B), rel=1e-14)
+@pytest.mark.parametrize("b", [B, 0.1, 0.5, 1.0])
+def test_kf_crit_imag_at_unit_gain_is_its_limit(b):
+    """At ``k_xi b = 1`` exactly (and within the old 1e-12 refusal band) the value is the
+    closed-form limit 27 / (4 b) (derived in the test from the double root of the
+    characteristic polynomial), and it joins the values just either side."""
+    limit = 27.0 / (4.0 * b)
+    assert closed.kf_crit_imag(1.0 / b, b) == pytest.approx(limit, rel=1e-14)
+    assert closed.kf_crit_imag(1.0 / b, b) == pytest.approx(kf_double_root(1.0 / b, b)[0], rel=1e-13)
+    for eps in (1e-15, 1e-13, 1e-12, 1e-9):
+        for s in (-1, 1):
+            k = (1 + s * eps) / b
+            assert closed.kf_crit_imag(k, b) == pytest.approx(limit, rel=3 * eps + 1e-14)
+            assert closed.kf_crit_imag(k, b) == pytest.approx(kf_double_root(k, b)[0], rel=1e-13)
 
 
 @pytest.mark.parametrize("k", [0.3, 1.0, 2.0, 5.0, 10.0])

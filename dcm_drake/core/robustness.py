@@ -179,18 +179,15 @@ def kf_crit_imag(k_xi: float, b: float) -> float:
     are ``(B +- sqrt(B^2 + 27 d^2 (1-d)^2)) / (1-d)^2``; their product is negative, so the
     ``+`` root is the only positive one, and ``B^2 + 27 d^2 (1-d)^2 = 4 w^2`` (expand both).
 
-    At ``d = 1`` (``k_xi = 1/b``) (47) is ``0/0`` and raises :class:`InvalidInputError`
-    (for ``|d - 1| < UNIT_GAIN_TOLERANCE``). The singularity is removable: the equivalent
-    form ``27 d^2 / (b (sqrt(B^2 + C) - B))`` with ``C = 27 d^2 (1-d)^2`` gives the
-    limit ``27 / (4 b)``. To avoid the cancellation of (47) near ``d = 1`` (relative
-    error ``~ eps / (1-d)^2``) the value is computed with (47) where ``B >= 0`` and with
-    the equivalent form where ``B < 0`` (``1/2 < d < 2``, which contains ``d = 1``).
+    At ``d = 1`` (``k_xi = 1/b``) (47) as printed is ``0/0``; the singularity is removable:
+    the equivalent form ``27 d^2 / (b (sqrt(B^2 + C) - B))`` with ``C = 27 d^2 (1-d)^2`` is
+    regular there and gives the limit ``27 / (4 b)`` (``B = -2``, ``w = 1``). To avoid the
+    cancellation of (47) near ``d = 1`` (relative error ``~ eps / (1-d)^2``) the value is
+    computed with (47) where ``B >= 0`` and with the equivalent form where ``B < 0``
+    (``1/2 < d < 2``, which contains ``d = 1``), so the function is continuous everywhere.
     """
     k_xi, b = _gains(k_xi, b)
     d = k_xi * b
-    if abs(d - 1.0) < UNIT_GAIN_TOLERANCE:
-        raise InvalidInputError("k_xi", f"k_xi b must differ from 1: eq. (47) is 0/0 there "
-                                f"(its limit is 27/(4b) = {27.0 / (4.0 * b):.9g} 1/s)", k_xi)
     big_b = 2.0 - 3.0 * d - 3.0 * d ** 2 + 2.0 * d ** 3
     w = math.sqrt(1.0 - 3.0 * d + 6.0 * d ** 2 - 7.0 * d ** 3 + 6.0 * d ** 4 - 3.0 * d ** 5 + d ** 6)
     if big_b >= 0.0:
