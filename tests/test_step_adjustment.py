@@ -450,10 +450,14 @@ def test_recordings_show_adjusted_footholds_next_to_the_planned_ones():
 
 
 def test_the_humanoid_adjuster_counts_the_adjustments_the_plan_refuses():
-    """An adjustment the plan's limits refuse (here: a forward push; the moved step leaves
-    the step after it beyond ``max_step_length`` = 0.45 m) is dropped and counted, one per
-    control tick (as the PIP adjuster's ``n_rejected``), in ``adjustment_log[6]`` and the
-    walk summary's ``n_rejected_adjustments``; an accepted one is not counted."""
+    """An adjustment the plan's limits refuse is dropped and counted, one per control tick
+    (as the PIP adjuster's ``n_rejected``), in ``adjustment_log[6]`` and the walk summary's
+    ``n_rejected_adjustments``; an accepted one is not counted. Here the stance foot stands
+    5 cm ahead of its planned foothold (as after a slip): the adjuster's box is measured from
+    the stance foot, the plan's ``max_step_length`` = 0.45 m from the planned one, so a
+    forward push moves the step beyond the plan's limit. (This test used to rely on a step
+    exactly at the limit, which the plan refused only by a rounding: the adjuster now keeps
+    1 um inside the length and width limits and such a step is accepted.)"""
     from dcm_drake.core.footstep_plan import PlanLimits
     from dcm_drake.runtime.summary import SUMMARY_KEYS, rejected_adjustments
     from dcm_drake.systems.humanoid_step_adjuster import HumanoidStepAdjuster
@@ -464,7 +468,8 @@ def test_the_humanoid_adjuster_counts_the_adjustments_the_plan_refuses():
     gen = make_generator("cds", DZ, G)
     k, period = 3, 1e-3  # SS_3: the right foot swings to steps[2], the left one stands on steps[1]
     ss = gen.step_reference(preview_window(plan, k, 4)).single_support(0)
-    support = SupportState(Phase.SINGLE_SUPPORT, k, plan.steps[1], plan.steps[0], True, False, Side.RIGHT,
+    slipped = Foothold(plan.steps[1].position + [0.05, 0.0, 0.0], plan.steps[1].yaw, plan.steps[1].side)
+    support = SupportState(Phase.SINGLE_SUPPORT, k, slipped, plan.steps[0], True, False, Side.RIGHT,
                            plan.steps[2], 0.0, ss.end_time)
     adjuster = HumanoidStepAdjuster(plan, delta_z_vrp=DZ, period=period,
                                     params=StepAdjustmentParams(two_step=False))

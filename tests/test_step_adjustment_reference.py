@@ -14,6 +14,7 @@ from dcm_drake.core.preview import preview_window
 from dcm_drake.core.sole_geometry import sole_distance
 from dcm_drake.core.step_adjustment.one_step import adjust_step
 from dcm_drake.core.step_adjustment.params import StepAdjustmentParams, StepProblem
+from dcm_drake.core.step_adjustment.stance_frame import INSIDE_STRICT_LIMITS
 from dcm_drake.core.step_adjustment.targets import step_targets, terrain_regions
 
 DZ, G = 0.85, 9.81
@@ -52,7 +53,9 @@ def reference_qp(plan, gen, k, t, dcm_xy, params):
     absorbs at the nominal time, the VRP held there (eq. 20), and the feasible set as
     linear constraints in world coordinates from ``PlanLimits``' definitions (length and
     width in the frame of the foot the step is taken from; the lateral minimum the larger
-    of ``min_lateral_distance`` and ``min_step_width``), the planned step after it
+    of ``min_lateral_distance`` and ``min_step_width``), each kept ``INSIDE_STRICT_LIMITS``
+    (1 um) inside the plan's limits (FootstepPlan's lateral rule is strict, and it measures
+    length and width from world positions, i.e. rounded), the planned step after it
     reachable from the new foothold. Solved by Drake. Returns ``(u, tau, cost, cost_of)``
     with ``cost_of(u, tau)`` the QP's cost function and ``feasible(u)``."""
     lim = plan.limits
@@ -75,7 +78,9 @@ def reference_qp(plan, gen, k, t, dcm_xy, params):
                 + params.w_offset * (res[0] ** 2 + res[1] ** 2) + params.w_time * (tau - tau_nom) ** 2)
 
     side = plan.steps[k - 1].side.sign
-    lat = max(params.min_lateral_distance, lim.min_step_width)
+    inside = INSIDE_STRICT_LIMITS
+    lat = max(params.min_lateral_distance, lim.min_step_width + inside)
+    L, W = lim.max_step_length - inside, lim.max_step_width - inside
     fwd, left = R[:, 0], R[:, 1]
     m = plan.steps[k].position[:2]
 
@@ -83,10 +88,10 @@ def reference_qp(plan, gen, k, t, dcm_xy, params):
         """Constraint expressions that must be >= 0."""
         step, after = [u[i] - s[i] for i in range(2)], [m[i] - u[i] for i in range(2)]
         along = lambda axis, v: axis[0] * v[0] + axis[1] * v[1]
-        return [lim.max_step_length - along(fwd, step), lim.max_step_length + along(fwd, step),
-                side * along(left, step) - lat, lim.max_step_width - side * along(left, step),
-                lim.max_step_length - along(fwd, after), lim.max_step_length + along(fwd, after),
-                -side * along(left, after) - lat, lim.max_step_width + side * along(left, after)]
+        return [L - along(fwd, step), L + along(fwd, step),
+                side * along(left, step) - lat, W - side * along(left, step),
+                L - along(fwd, after), L + along(fwd, after),
+                -side * along(left, after) - lat, W + side * along(left, after)]
 
     tau_lo = math.exp(gen.omega * min(params.min_remaining_time, T_nom))
     tau_hi = math.exp(gen.omega * (T_nom + params.max_delay))
@@ -148,19 +153,51 @@ def test_closed_form_is_the_optimum_of_the_reference_qp(offset, yaw, min_step_wi
     if offset == (0.0, 0.12):  # pushed towards the stance foot: the lateral bound is active
         stance = prob.stance
         lateral = -(np.array([-math.sin(stance.yaw), math.cos(stance.yaw)]) @ (u - stance.position[:2]))
-        assert lateral == pytest.approx(max(0.13, min_step_width), abs=1e-9)
+        assert lateral == pytest.approx(max(0.13, min_step_width + INSIDE_STRICT_LIMITS), abs=1e-9)
+        assert lateral > min_step_width  # FootstepPlan's rule (strict)
 
 
-@pytest.mark.xfail(strict=True, reason="issue 27: with PlanLimits.min_step_width >= min_lateral_distance the "
-                   "one-step adjuster puts the foot exactly at min_step_width, which FootstepPlan rejects "
-                   "(it requires > min_step_width); HumanoidStepAdjuster then drops the adjustment")
 def test_an_adjusted_step_at_the_plan_s_lateral_limit_is_a_valid_plan():
+    """With ``min_step_width >= min_lateral_distance`` the one-step adjuster put the foot
+    exactly at ``min_step_width``, which FootstepPlan rejects (it requires ``>``); the walk
+    then dropped the adjustment (``n_rejected_adjustments``)."""
     plan = turned_plan(0.0, PlanLimits(min_step_width=0.16))
     gen = make_generator("cds", DZ, G)
     prob = one_step_problem(plan, gen, 3, 0.15, (0.0, 0.12))
     r = adjust_step(prob, StepAdjustmentParams(two_step=False), plan.limits, FLOOR)
     f = plan.steps[2]
-    plan.with_step(2, Foothold(r.position, f.yaw, f.side))  # raises InvalidInputError today
+    plan.with_step(2, Foothold(r.position, f.yaw, f.side))
+
+
+EXTREME_OFFSETS = OFFSETS + [(0.6, 0.6), (-0.6, -0.6), (0.8, -0.1), (0.0, 0.5), (0.0, -0.5)]
+
+
+@pytest.mark.parametrize("yaw", [0.0, 0.7, 2.3, -1.9])
+def test_every_adjusted_step_at_any_bound_is_a_valid_plan(yaw):
+    """What the adjuster proposes (one step, or two) passes FootstepPlan's own validation for
+    pushes that reach every bound of its box (lateral minimum at ``min_lateral_distance`` or
+    at ``min_step_width`` above it, the step width and length, also tight limits), on plans
+    turned by ``yaw``. Before the adjuster kept inside the plan's limits, 308 of the 704
+    cases (four yaws) were refused: at ``min_step_width`` (strict) and, on turned plans, at the step
+    width and length (reached exactly in the stance frame, a rounding over them as the plan
+    measures them from world positions)."""
+    gen = make_generator("cds", DZ, G)
+    checked = 0
+    for min_step_width in (0.0, 0.13, 0.16, 0.18):
+        for width, length in ((0.6, 0.9), (0.25, 0.35)):
+            plan = turned_plan(yaw, PlanLimits(min_step_width=min_step_width, max_step_width=width,
+                                               max_step_length=length))
+            f = plan.steps[2]
+            for offset in EXTREME_OFFSETS:
+                prob = one_step_problem(plan, gen, 3, 0.15, offset)
+                for two in (False, True):
+                    r = adjust_step(prob, StepAdjustmentParams(two_step=two), plan.limits, FLOOR)
+                    adjusted = plan.with_step(2, Foothold(r.position, f.yaw, f.side))
+                    if r.next_position is not None:
+                        g = plan.steps[3]
+                        adjusted.with_step(3, Foothold(r.next_position, g.yaw, g.side))
+                    checked += 1
+    assert checked == 4 * 2 * len(EXTREME_OFFSETS) * 2
 
 
 def test_an_adjusted_step_is_a_valid_plan_with_the_default_limits():

@@ -9,7 +9,7 @@ import math
 import numpy as np
 
 from dcm_drake.core.step_adjustment.params import AdjustedStep, StepAdjustmentParams, StepProblem
-from dcm_drake.core.step_adjustment.stance_frame import Box, StanceFrameStep, rotation
+from dcm_drake.core.step_adjustment.stance_frame import INSIDE_STRICT_LIMITS, Box, StanceFrameStep, rotation
 from dcm_drake.core.step_adjustment.targets import Region, boxes_overlapping
 from dcm_drake.core.step_adjustment.two_step import two_step
 
@@ -47,7 +47,8 @@ def adjust_step(problem: StepProblem, params: StepAdjustmentParams, limits, regi
     # p(tau) = c + tau (xi - c)   (stance frame, origin at r_s)
     side = pr.target.foothold.side.sign  # lateral axis towards the swing foot's side
     L, W = limits.max_step_length, limits.max_step_width
-    lat_min = max(p.min_lateral_distance, limits.min_step_width)
+    # FootstepPlan requires a lateral offset > min_step_width (strict): keep just inside it
+    lat_min = max(p.min_lateral_distance, limits.min_step_width + INSIDE_STRICT_LIMITS)
     frame = StanceFrameStep(R, s_xy, xi, c, xi - c, n, tau_nom, tau_lo, tau_hi, side, lat_min, L, W,
                             float(st.position[2]))
     free = Box(np.array([-L, lat_min if side > 0 else -W]), np.array([L, W if side > 0 else -lat_min]))
@@ -55,11 +56,12 @@ def adjust_step(problem: StepProblem, params: StepAdjustmentParams, limits, regi
     if pr.next_step is not None:  # the next planned step stays within the limits from u
         m = frame.to_local(pr.next_step.position)
         box.lo[0], box.hi[0] = max(box.lo[0], m[0] - L), min(box.hi[0], m[0] + L)
-        nlat = max(p.min_lateral_distance, limits.min_step_width)  # next foot on the other side of u
+        nlat = lat_min  # the next foot on the other side of u, by the same strict bound
         if side > 0:  # u left of the next (right) foot: u_y - m_y in [nlat, W]
             box.lo[1], box.hi[1] = max(box.lo[1], m[1] + nlat), min(box.hi[1], m[1] + W)
         else:
             box.lo[1], box.hi[1] = max(box.lo[1], m[1] - W), min(box.hi[1], m[1] - nlat)
+    limit_box = _length_width_bounds(box, side)  # where u may lie on the plan's length / width limit
     best = None
     for region in regions:
         if max_step_height is not None and abs(region.z - frame.z_s) > max_step_height + 1e-9:
@@ -78,8 +80,13 @@ def adjust_step(problem: StepProblem, params: StepAdjustmentParams, limits, regi
     if best is None:
         return None
     u, tau, cost, region = best
-    den = p.w_step + p.w_offset * a * a
     d = frame.d
+    inside = _inside_length_width(u, limit_box)
+    if inside is not u:  # on a length / width limit: 1 um inside it (the plan rounds through world coordinates)
+        u = inside
+        r = c + tau * d - (a * u + const)
+        cost = float(p.w_step * np.sum((u - n) ** 2) + p.w_offset * np.sum(r * r) + p.w_time * (tau - tau_nom) ** 2)
+    den = p.w_step + p.w_offset * a * a
     unclamped = (p.w_step * n + p.w_offset * a * (c + tau * d - const)) / den
     limited = bool(np.any(np.abs(unclamped - u) > 1e-9))
     residual = float(np.linalg.norm(c + tau * d - (a * u + const)))  # touchdown DCM the step leaves off
@@ -95,6 +102,31 @@ def adjust_step(problem: StepProblem, params: StepAdjustmentParams, limits, regi
     if two is None or not two.cost < cost - 1e-12:
         return one
     return two
+
+
+def _length_width_bounds(box: Box, side: float) -> Box:
+    """The bounds of ``box`` that are the plan's step length and width limits (the lateral
+    minimum, already kept inside the plan's strict limit, is left out: ``-inf`` / ``inf``)."""
+    lo, hi = box.lo.copy(), box.hi.copy()
+    if side > 0:
+        lo[1] = -math.inf
+    else:
+        hi[1] = math.inf
+    return Box(lo, hi)
+
+
+def _inside_length_width(u: np.ndarray, bounds: Box) -> np.ndarray:
+    """``u`` moved ``INSIDE_STRICT_LIMITS`` inside each of ``bounds`` it lies on (the same
+    array when it lies on none). FootstepPlan measures the step's length and width from world
+    positions: a foothold exactly on a limit in the stance frame may be a rounding over it
+    there. Only a foothold on such a limit moves, so the optimum is unchanged elsewhere."""
+    moved = u.copy()
+    for i in range(2):
+        if moved[i] >= bounds.hi[i] - 1e-12:
+            moved[i] = bounds.hi[i] - INSIDE_STRICT_LIMITS
+        elif moved[i] <= bounds.lo[i] + 1e-12:
+            moved[i] = bounds.lo[i] + INSIDE_STRICT_LIMITS
+    return u if np.array_equal(moved, u) else moved
 
 
 def solve_box(frame: StanceFrameStep, a: float, const: np.ndarray, box: Box, p: StepAdjustmentParams):

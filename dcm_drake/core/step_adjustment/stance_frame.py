@@ -18,6 +18,12 @@ def rotation(yaw: float) -> np.ndarray:
     return np.array([[c, -s], [s, c]])
 
 
+INSIDE_STRICT_LIMITS = 1e-6
+"""[m] how far an adjusted foothold is kept inside the plan's strict step limits
+(:class:`~dcm_drake.core.footstep_plan.FootstepPlan` requires a lateral offset ``>
+min_step_width``), so that a bound reached is not a plan the walk then rejects."""
+
+
 @dataclass(frozen=True)
 class StanceFrameStep:
     """``R``: stance frame -> world (2 x 2); ``s_xy``: the stance sole centre (world);

@@ -9,10 +9,8 @@ import math
 import numpy as np
 
 from dcm_drake.core.step_adjustment.params import AdjustedStep, StepAdjustmentParams, StepProblem
-from dcm_drake.core.step_adjustment.stance_frame import Box, StanceFrameStep
+from dcm_drake.core.step_adjustment.stance_frame import INSIDE_STRICT_LIMITS, Box, StanceFrameStep
 from dcm_drake.core.step_adjustment.targets import Region, boxes_overlapping, planned_region
-
-_INSIDE = 1e-6  # [m] kept inside the plan's strict step limits
 
 
 def two_step(pr: StepProblem, p: StepAdjustmentParams, regions: list[Region], terrain, max_step_height,
@@ -43,8 +41,12 @@ def two_step(pr: StepProblem, p: StepAdjustmentParams, regions: list[Region], te
         return None
     # between two steps of the plan the limits are strict rules (FootstepPlan validates
     # them): keep a micrometre inside so that a bound reached is not a rejected plan
-    L, W, lat_min = frame.L - _INSIDE, frame.W - _INSIDE, frame.lat_min + _INSIDE
+    L, W, lat_min = frame.L - INSIDE_STRICT_LIMITS, frame.W - INSIDE_STRICT_LIMITS, frame.lat_min + INSIDE_STRICT_LIMITS
     side, R, s_xy = frame.side, frame.R, frame.s_xy
+    # this step too: inside its length and width limits (its lateral minimum is frame.lat_min)
+    u_lo, u_hi = free.lo + [INSIDE_STRICT_LIMITS, 0.0 if side > 0 else INSIDE_STRICT_LIMITS], \
+        free.hi - [INSIDE_STRICT_LIMITS, INSIDE_STRICT_LIMITS if side > 0 else 0.0]
+    free = Box(u_lo, u_hi)
     n2w = tgt.next_foothold.position
     n2 = frame.to_local(n2w)
     # v - u in the stance frame: the step after goes to the stance foot's side of u
