@@ -366,10 +366,17 @@ MODEL_ERROR_SAMPLE_WALKING, MODEL_ERROR_SAMPLE_STANDING = 4, 2
 
 @pytest.mark.slow
 def test_humanoid_model_error_sample_walking():
-    """The first 4 walking runs (serial backend, see the report of issue 27): a run walks only with k_f > 4.0 k_f,crit,stab, and then
-    iff d_m > -0.18 (README; the 100-run sweep has 2 of 38 fast-lag runs on the other side
-    of the d_m boundary; this sample has none)."""
-    runs = mc.run_monte_carlo(sweeps.HumanoidModelErrorSweep(), MODEL_ERROR_SAMPLE_WALKING, 0, backend="serial")
+    """The first 4 walking runs, through MonteCarloSimulation (the default backend): a run
+    walks only with k_f > 4.0 k_f,crit,stab, and then iff d_m > -0.18 (README; the 100-run
+    sweep has 2 of 38 fast-lag runs on the other side of the d_m boundary; this sample has
+    none). Each run's seed is the generator's next draw and its result the serial one (the
+    force lag was a Drake LinearSystem, which draws from the generator in SetRandomContext:
+    from the second run on the seeds shifted and the drake backend refused the sweep)."""
+    sweep = sweeps.HumanoidModelErrorSweep()
+    runs = mc.run_monte_carlo(sweep, MODEL_ERROR_SAMPLE_WALKING, 0, backend="drake")
+    assert [r["seed"] for r in runs] == mc.run_seeds(0, MODEL_ERROR_SAMPLE_WALKING)
+    serial = mc.run_scenario(sweep, runs[1]["seed"])  # the first run whose seed the lag shifted
+    assert serial["params"] == runs[1]["params"] and serial["outcome"] == runs[1]["outcome"]
     rows = [(r["params"]["k_f_ratio"], r["params"]["d_m"], r["outcome"]["success"]) for r in runs]
     print("WALKING", [(round(k, 2), round(d, 3), ok) for k, d, ok in rows])
     assert all(k > 4.0 for k, _, ok in rows if ok), rows
@@ -379,12 +386,13 @@ def test_humanoid_model_error_sample_walking():
 
 @pytest.mark.slow
 def test_humanoid_model_error_sample_standing():
-    """The first 2 standing runs (serial backend): the measured stability is (46)'s (README: 98 of 100 runs
+    """The first 2 standing runs (the default backend, its seeds the generator's draws): the measured stability is (46)'s (README: 98 of 100 runs
     agree, every run with k_f < k_f,crit,stab unstable), and where the growth rate is
     resolved it is the reduced loop's closed form within 0.06 1/s (README: median 0.021 1/s
     over 26 runs)."""
     runs = mc.run_monte_carlo(sweeps.HumanoidStandingModelErrorSweep(), MODEL_ERROR_SAMPLE_STANDING, 0,
-                              backend="serial")
+                              backend="drake")
+    assert [r["seed"] for r in runs] == mc.run_seeds(0, MODEL_ERROR_SAMPLE_STANDING)
     rows = [(r["params"]["k_f_ratio"], r["params"]["d_m"], r["outcome"]) for r in runs]
     print("STANDING", [(round(k, 2), round(d, 3), o["stable_measured"], o["stable_analytic"],
                         o["growth_rate_resolved"], o["growth_rate_measured"], o["growth_rate_analytic"]) for k, d, o in rows])

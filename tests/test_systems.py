@@ -231,7 +231,7 @@ def test_sampled_force_lag_is_the_exact_discretization_of_eq44():
     time t = k T (exact discretization of (44)); its output is its state (no feedthrough)."""
     from pydrake.systems.primitives import ConstantVectorSource
 
-    from dcm_drake.builders.perturbations import SampledForceLag
+    from dcm_drake.systems.sampled_force_lag import SampledForceLag
 
     k_f, period = 3.0, 1e-3
     builder = DiagramBuilder()

@@ -26,7 +26,6 @@ from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput, Multiplexer, VectorLogSink, ZeroOrderHold
 
 from dcm_drake.builders import add_offset, connect_walking_pipeline
-from dcm_drake.builders.perturbations import SampledForceLag
 from dcm_drake.builders.sensing import add_sensors, add_state_estimator
 from dcm_drake.builders.simulated_robot import add_robot_plant, add_simulation
 from dcm_drake.core.dcm import dcm_from_com, dcm_time_constant, dcm_tracking_vrp, vrp_to_ecmp
@@ -50,6 +49,7 @@ from dcm_drake.systems.footstep_source import FootstepSource
 from dcm_drake.systems.force_mapping_qp import ForceMappingQP
 from dcm_drake.systems.humanoid_step_adjuster import HumanoidStepAdjuster
 from dcm_drake.systems.pushes import KnownExternalWrench, PushSource, push_bodies
+from dcm_drake.systems.sampled_force_lag import SampledForceLag
 from dcm_drake.systems.sole_pose_sensor import SolePoseSensor
 from dcm_drake.systems.swing_foot import SwingFootTrajectory
 from dcm_drake.systems.toe_off import ToeOffEcmpProjection, ToeOffSwitch
