@@ -489,3 +489,35 @@ def test_the_humanoid_adjuster_counts_the_adjustments_the_plan_refuses():
     assert log[6] == 10 and adjuster.GetOutputPort("step_adjustment").Eval(ctx) is None
     assert "n_rejected_adjustments" in SUMMARY_KEYS
     assert rejected_adjustments({"step_adjustment": (np.zeros(2), np.array([np.r_[log[:6], 3], log]))}) == 10
+
+
+FIG9_FIRST_ADJUSTED_DCM_AHEAD_MM = {2: 40.0, 3: 40.8, 4: 40.3}  # README (cds, measured)
+
+
+@pytest.mark.slow
+def test_the_undisturbed_fig9_walk_adjusts_because_its_dcm_runs_ahead(tmp_path):
+    """README: with the default step adjustment the undisturbed Fig. 9 walk (cds) adjusts 3 of
+    its 4 steps, 14.5 mm DCM error rms, footholds within 8.1 mm of the plan: the DCM runs 40.0,
+    40.8 and 40.3 mm ahead of its reference where steps 2-4 are first adjusted (the printed
+    digits: the walk is deterministic). Through ``dcm-walk walk fig9 --generator cds --log``."""
+    import json
+
+    from dcm_drake.cli import main
+    from dcm_drake.core.walking_phases import Phase
+
+    out = tmp_path / "out"
+    assert main(["walk", "fig9", "--generator", "cds", "--out", str(out), "--log", str(out / "log.npz"),
+                 "--quiet"]) == 0
+    s = json.loads((out / "walk_summary.json").read_text())
+    assert s["steps_adjusted"] == 3 and s["steps_completed"] == 4 and s["qp_failures"] == 0
+    assert round(1e3 * s["dcm_error_rms"], 1) == 14.5
+    assert round(1e3 * s["foothold_error_max"], 1) == 8.1
+    log = np.load(out / "log.npz")
+    ahead = log["dcm"][:, 0] - log["dcm_desired"][:, 0]
+    phase, step, adjusting = log["phase"][:, 0], log["step_index"][:, 0], log["step_adjustment"][:, 5]
+    for k in (1, 2, 3, 4):
+        ss = np.flatnonzero((phase == Phase.SINGLE_SUPPORT) & (step == k) & (adjusting > 0))
+        if k == 1:
+            assert len(ss) == 0
+        else:
+            assert round(1e3 * ahead[ss[0]], 1) == FIG9_FIRST_ADJUSTED_DCM_AHEAD_MM[k], k

@@ -169,6 +169,30 @@ def test_an_adjusted_step_at_the_plan_s_lateral_limit_is_a_valid_plan():
     plan.with_step(2, Foothold(r.position, f.yaw, f.side))
 
 
+@pytest.mark.parametrize("generator", ["cds", "disc", "ht"])
+def test_on_the_fig9_plan_the_dcm_on_its_reference_keeps_the_plan(generator):
+    """The Fig. 9 plan (four 0.5 m steps, the robot's 0.22 m sole): with the DCM on the
+    generator's reference the adjuster returns the planned step (to rounding) at every time
+    of SS_2 and SS_3, so what the walk adjusts is the DCM's tracking error; a 40 mm forward
+    DCM offset 0.25 s into SS_2 (what the cds walk shows) moves the step by more than the 2 mm
+    tolerance (measured: 2.36 mm cds and disc, 1.65 mm ht), 30 mm by nothing (the ankle
+    takes it)."""
+    plan = straight_walk(4, 0.5, 0.2, t_step=0.8, t_ds=0.2, t_initial_transfer=0.8)
+    gen = make_generator(generator, 0.8, G)
+    params = StepAdjustmentParams()
+    for k in (2, 3):
+        for t in np.linspace(0.0, 0.55, 12):
+            r = adjust_step(one_step_problem(plan, gen, k, t, (0.0, 0.0)), params, plan.limits, FLOOR)
+            np.testing.assert_allclose(r.position, plan.steps[k - 1].position, atol=1e-15)
+    moved = {}
+    for ahead in (0.03, 0.04):
+        r = adjust_step(one_step_problem(plan, gen, 2, 0.25, (ahead, 0.0)), params, plan.limits, FLOOR)
+        moved[ahead] = float(np.linalg.norm(r.position[:2] - plan.steps[1].position[:2]))
+    assert moved[0.03] == 0.0
+    assert moved[0.04] == pytest.approx({"cds": 2.36e-3, "disc": 2.36e-3, "ht": 1.65e-3}[generator], abs=5e-6)
+    assert (moved[0.04] > params.tolerance) == (generator != "ht")
+
+
 EXTREME_OFFSETS = OFFSETS + [(0.6, 0.6), (-0.6, -0.6), (0.8, -0.1), (0.0, 0.5), (0.0, -0.5)]
 
 
