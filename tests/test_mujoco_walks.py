@@ -63,6 +63,7 @@ def test_compare_engines_writes_one_table(tmp_path, capsys):
 #: README's MuJoCo sweep reports them: whether each recovered. The same runs on Drake give the
 #: same outcomes (README, "Two physics engines"); the sample's own figure is checked too.
 PUSH_SAMPLE = 10
+PUSH_SAMPLE_RECOVERED = 7  # README: 7 of the first 10 on each engine (Wilson 95 % 39.7-89.2 %)
 
 
 @pytest.mark.slow
@@ -77,3 +78,4 @@ def test_the_push_sweep_sample_agrees_run_by_run_on_both_engines(tmp_path):
         outcomes[engine] = [r["outcome"]["success"] for r in sweep["variants"]["humanoid"]["runs"]]
     assert len(outcomes["mujoco"]) == PUSH_SAMPLE
     assert outcomes["mujoco"] == outcomes["drake"]
+    assert sum(outcomes["mujoco"]) == PUSH_SAMPLE_RECOVERED

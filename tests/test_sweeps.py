@@ -284,6 +284,8 @@ def test_wilson_interval_matches_the_readme_and_the_code():
     lo, hi = wilson(193, 200)  # 96.5 %, 93.0-98.3 %
     assert (round(100 * lo, 1), round(100 * hi, 1)) == (93.0, 98.3)
     assert sweeps.wilson_interval(21, 30) == pytest.approx(wilson(21, 30), abs=1e-5)  # z = 1.96 there
+    lo, hi = wilson(7, 10)  # README, MuJoCo: 7 of the first 10 pushes on each engine, 39.7-89.2 %
+    assert (round(100 * lo, 1), round(100 * hi, 1)) == (39.7, 89.2)
 
 
 @pytest.fixture(scope="module")
