@@ -136,3 +136,32 @@ def test_standing_estimate_settles_without_bias():
     qs = walk.control_model.floating_q_start
     mean_pos = np.abs((xe[1:, qs + 4:qs + 7] - x[1:, qs + 4:qs + 7])[last].mean(axis=0)).max()
     assert mean_rot < 3e-4 and mean_pos < 5e-4
+
+
+#: README, "Sensing and state estimation": the row the suite replays, ``dcm-walk walk
+#: flat_sensed --set plan.n_steps=4`` (seed 0, deterministic: the printed digits). [mm, mrad, mm/s]
+FLAT_SENSED_4 = {"dcm_error_vs_truth_rms": "3.39", "dcm_error_vs_truth_max": "8.0", "dcm_error_vs_estimate_rms": "3.07",
+                 "estimated_dcm_rms": "1.20", "estimated_dcm_max": "3.0", "base_position": "0.77",
+                 "base_orientation": "0.19", "base_velocity": "2.0", "base_drift_per_step": "0.18"}
+
+
+def test_the_readme_s_sensed_walk_row(tmp_path):
+    """The 4-step flat walk on ``!Typical`` sensors with the estimator in the loop, through the
+    CLI, to the README's printed digits (about 40 CPU-s; the README's 10-step rows take 77)."""
+    import json
+
+    from dcm_drake.cli import main
+
+    out = tmp_path / "out"
+    assert main(["walk", "flat_sensed", "--set", "plan.n_steps=4", "--out", str(out), "--quiet"]) == 0
+    s = json.loads((out / "walk_summary.json").read_text())
+    assert not s["fell"] and s["steps_completed"] == 4 and s["qp_failures"] == 0
+    rms, peak = s["estimation_error_rms"], s["estimation_error_max"]
+    got = {"dcm_error_vs_truth_rms": 1e3 * s["dcm_error_vs_truth_rms"],
+           "dcm_error_vs_truth_max": 1e3 * s["dcm_error_vs_truth_max"],
+           "dcm_error_vs_estimate_rms": 1e3 * s["dcm_error_vs_estimate_rms"],
+           "estimated_dcm_rms": 1e3 * rms["dcm"], "estimated_dcm_max": 1e3 * peak["dcm"],
+           "base_position": 1e3 * rms["base_position"], "base_orientation": 1e3 * rms["base_orientation"],
+           "base_velocity": 1e3 * rms["base_velocity"], "base_drift_per_step": 1e3 * s["base_drift_per_step"]}
+    for key, printed in FLAT_SENSED_4.items():
+        assert f"{got[key]:.{len(printed.split('.')[1])}f}" == printed, (key, got[key])
