@@ -78,14 +78,14 @@ def test_known_force_moves_the_contact_ecmp_by_eq10_and_not_the_dcm():
     before, after = np.argmin(abs(t - 0.95)), len(t) - 1
     shift = ecmp[after] - ecmp[before]
     expected = b * b / walk.mass * np.asarray(force)
-    # measured: 0.03629 m vs 0.03629 m (about 1e-4 relative); the tolerance 1 % of it
+    # measured: y 36.309 mm vs 36.288 mm, x -0.140 mm, z 0.017 mm (0.39 % of it); the tolerance 1 % (2.6x)
     np.testing.assert_allclose(shift, expected, atol=0.01 * np.linalg.norm(expected))
     _, dcm_d = logs["dcm_desired"]
     _, xi = logs["dcm"]
     err = np.linalg.norm(xi - dcm_d, axis=1)[t >= 1.0]
-    assert err.max() < 1e-3  # measured 0.06 mm
+    assert err.max() < 5.4e-4  # measured 0.180 mm (README: 0.18 mm at most); 3x
     window = result.summary["force_window_dcm_error"][0]
-    assert window["known"] and window["body"] == "torso" and window["dcm_error_max"] < 1e-3
+    assert window["known"] and window["body"] == "torso" and window["dcm_error_max"] < 5.4e-4
 
 
 @pytest.mark.slow
