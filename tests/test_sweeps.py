@@ -361,6 +361,25 @@ def test_humanoid_push_sweep_hardest_pushes_up_to_30_Ns_recover_with_step_adjust
     assert min(distances) >= 0.015 - 0.0005, distances  # README: 1.5 cm, to its printed digit
 
 
+@pytest.mark.slow
+def test_humanoid_push_on_sensors_fails_where_it_fails_on_the_true_state(push_sweep):
+    """README, "Sensing": of the first 10 pushes with step adjustment, the one that fails on
+    the true state (run 8: 33.9 N s to the left 0.73 s after the start) fails on !Typical
+    sensors with the estimator in the loop too, and the hardest one that recovers (run 1,
+    33.2 N s) recovers on sensors too. The other 8 runs are not replayed (12.7 CPU-s each)."""
+    from dcm_drake.core.sensing import typical_sensors
+
+    sensed = sweeps.HumanoidPushSweep(step_adjustment=True, sensors=typical_sensors(), estimator="kinematic_imu")
+    seeds, params = push_sweep["seeds"], push_sweep["params"]
+    assert round(params[8]["impulse_Ns"], 1) == 33.9 and round(params[8]["time_s"], 2) == 0.73
+    assert sweeps.sector_names(8)[sweeps.sector_of(params[8]["direction_deg"], 8)] == "left"
+    assert max(p["impulse_Ns"] for i, p in enumerate(params[:10]) if i != 8) == params[1]["impulse_Ns"]
+    failed = mc.run_scenario(sensed, seeds[8])["outcome"]
+    assert not failed["success"] and failed["end"] in ("fell", "diverged"), failed
+    recovered = mc.run_scenario(sensed, seeds[1])["outcome"]
+    assert recovered["success"] and recovered["qp_failures"] == 0, recovered
+
+
 # The README's model-error sweep is ``dcm-walk sweep model-error`` (seed 0, 100 runs per
 # variant, about 30 CPU-minutes); the tests replay its first runs.
 MODEL_ERROR_SAMPLE_WALKING, MODEL_ERROR_SAMPLE_STANDING = 4, 2
