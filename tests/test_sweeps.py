@@ -284,6 +284,8 @@ def test_wilson_interval_matches_the_readme_and_the_code():
     lo, hi = wilson(193, 200)  # 96.5 %, 93.0-98.3 %
     assert (round(100 * lo, 1), round(100 * hi, 1)) == (93.0, 98.3)
     assert sweeps.wilson_interval(21, 30) == pytest.approx(wilson(21, 30), abs=1e-5)  # z = 1.96 there
+    lo, hi = wilson(7, 10)  # README, MuJoCo: 7 of the first 10 pushes on each engine, 39.7-89.2 %
+    assert (round(100 * lo, 1), round(100 * hi, 1)) == (39.7, 89.2)
 
 
 @pytest.fixture(scope="module")
@@ -359,6 +361,25 @@ def test_humanoid_push_sweep_hardest_pushes_up_to_30_Ns_recover_with_step_adjust
     assert min(distances) >= 0.015 - 0.0005, distances  # README: 1.5 cm, to its printed digit
 
 
+@pytest.mark.slow
+def test_humanoid_push_on_sensors_fails_where_it_fails_on_the_true_state(push_sweep):
+    """README, "Sensing": of the first 10 pushes with step adjustment, the one that fails on
+    the true state (run 8: 33.9 N s to the left 0.73 s after the start) fails on !Typical
+    sensors with the estimator in the loop too, and the hardest one that recovers (run 1,
+    33.2 N s) recovers on sensors too. The other 8 runs are not replayed (12.7 CPU-s each)."""
+    from dcm_drake.core.sensing import typical_sensors
+
+    sensed = sweeps.HumanoidPushSweep(step_adjustment=True, sensors=typical_sensors(), estimator="kinematic_imu")
+    seeds, params = push_sweep["seeds"], push_sweep["params"]
+    assert round(params[8]["impulse_Ns"], 1) == 33.9 and round(params[8]["time_s"], 2) == 0.73
+    assert sweeps.sector_names(8)[sweeps.sector_of(params[8]["direction_deg"], 8)] == "left"
+    assert max(p["impulse_Ns"] for i, p in enumerate(params[:10]) if i != 8) == params[1]["impulse_Ns"]
+    failed = mc.run_scenario(sensed, seeds[8])["outcome"]
+    assert not failed["success"] and failed["end"] in ("fell", "diverged"), failed
+    recovered = mc.run_scenario(sensed, seeds[1])["outcome"]
+    assert recovered["success"] and recovered["qp_failures"] == 0, recovered
+
+
 # The README's model-error sweep is ``dcm-walk sweep model-error`` (seed 0, 100 runs per
 # variant, about 30 CPU-minutes); the tests replay its first runs.
 MODEL_ERROR_SAMPLE_WALKING, MODEL_ERROR_SAMPLE_STANDING = 4, 2
@@ -366,10 +387,17 @@ MODEL_ERROR_SAMPLE_WALKING, MODEL_ERROR_SAMPLE_STANDING = 4, 2
 
 @pytest.mark.slow
 def test_humanoid_model_error_sample_walking():
-    """The first 4 walking runs (serial backend, see the report of issue 27): a run walks only with k_f > 4.0 k_f,crit,stab, and then
-    iff d_m > -0.18 (README; the 100-run sweep has 2 of 38 fast-lag runs on the other side
-    of the d_m boundary; this sample has none)."""
-    runs = mc.run_monte_carlo(sweeps.HumanoidModelErrorSweep(), MODEL_ERROR_SAMPLE_WALKING, 0, backend="serial")
+    """The first 4 walking runs, through MonteCarloSimulation (the default backend): a run
+    walks only with k_f > 4.0 k_f,crit,stab, and then iff d_m > -0.18 (README; the 100-run
+    sweep has 2 of 38 fast-lag runs on the other side of the d_m boundary; this sample has
+    none). Each run's seed is the generator's next draw and its result the serial one (the
+    force lag was a Drake LinearSystem, which draws from the generator in SetRandomContext:
+    from the second run on the seeds shifted and the drake backend refused the sweep)."""
+    sweep = sweeps.HumanoidModelErrorSweep()
+    runs = mc.run_monte_carlo(sweep, MODEL_ERROR_SAMPLE_WALKING, 0, backend="drake")
+    assert [r["seed"] for r in runs] == mc.run_seeds(0, MODEL_ERROR_SAMPLE_WALKING)
+    serial = mc.run_scenario(sweep, runs[1]["seed"])  # the first run whose seed the lag shifted
+    assert serial["params"] == runs[1]["params"] and serial["outcome"] == runs[1]["outcome"]
     rows = [(r["params"]["k_f_ratio"], r["params"]["d_m"], r["outcome"]["success"]) for r in runs]
     print("WALKING", [(round(k, 2), round(d, 3), ok) for k, d, ok in rows])
     assert all(k > 4.0 for k, _, ok in rows if ok), rows
@@ -379,12 +407,13 @@ def test_humanoid_model_error_sample_walking():
 
 @pytest.mark.slow
 def test_humanoid_model_error_sample_standing():
-    """The first 2 standing runs (serial backend): the measured stability is (46)'s (README: 98 of 100 runs
+    """The first 2 standing runs (the default backend, its seeds the generator's draws): the measured stability is (46)'s (README: 98 of 100 runs
     agree, every run with k_f < k_f,crit,stab unstable), and where the growth rate is
     resolved it is the reduced loop's closed form within 0.06 1/s (README: median 0.021 1/s
     over 26 runs)."""
     runs = mc.run_monte_carlo(sweeps.HumanoidStandingModelErrorSweep(), MODEL_ERROR_SAMPLE_STANDING, 0,
-                              backend="serial")
+                              backend="drake")
+    assert [r["seed"] for r in runs] == mc.run_seeds(0, MODEL_ERROR_SAMPLE_STANDING)
     rows = [(r["params"]["k_f_ratio"], r["params"]["d_m"], r["outcome"]) for r in runs]
     print("STANDING", [(round(k, 2), round(d, 3), o["stable_measured"], o["stable_analytic"],
                         o["growth_rate_resolved"], o["growth_rate_measured"], o["growth_rate_analytic"]) for k, d, o in rows])
