@@ -23,7 +23,7 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.meshcat import ContactVisualizer, ContactVisualizerParams
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import LogVectorOutput, Multiplexer, VectorLogSink, ZeroOrderHold
+from pydrake.systems.primitives import Adder, Gain, LogVectorOutput, Multiplexer, VectorLogSink, ZeroOrderHold
 
 from dcm_drake.builders import add_offset, connect_walking_pipeline
 from dcm_drake.builders.sensing import add_sensors, add_state_estimator
@@ -42,7 +42,7 @@ from dcm_drake.robots.plant_setup import add_robot
 from dcm_drake.robots.standing import standing_configuration_ik
 from dcm_drake.systems.centroidal_state_estimator import CentroidalStateEstimator
 from dcm_drake.systems.dcm_controller import DcmController
-from dcm_drake.systems.dcm_trajectory_generator import DcmTrajectoryGenerator
+from dcm_drake.systems.dcm_trajectory_generator import DcmTrajectoryGenerator, Lean
 from dcm_drake.systems.external_wrench_observer import ExternalWrenchObserver
 from dcm_drake.systems.foot_switch import FootSwitch
 from dcm_drake.systems.footstep_source import FootstepSource
@@ -292,8 +292,11 @@ def build_humanoid_walk(plan: FootstepPlan, robot: RobotConfig | None = None,
     sm = builder.AddNamedSystem("walking_state_machine", WalkingStateMachine(
         plan, s.control_period, s.n_preview, s.start_time, follow_plan_in_single_support=s.step_adjustment,
         touchdown=touchdown))
+    lean = None  # the plan leans into the known forces (eq. 10): only when one is known
+    if any(p.known for p in pushes) and s.external_force_lean_time_constant > 0.0:
+        lean = Lean((1.0 + s.mass_estimate_error) * mass, s.external_force_lean_time_constant, s.control_period)
     gen = builder.AddNamedSystem("dcm_trajectory_generator", DcmTrajectoryGenerator(s.generator, dz, s.controller_g,
-                                                                                  s.touchdown_detection))
+                                                                                  s.touchdown_detection, lean))
     check_generator_for_plan(gen.generator, plan)
     estimator = builder.AddNamedSystem("centroidal_state_estimator",
                                        CentroidalStateEstimator(control_plant, control_instance, b))
@@ -343,9 +346,10 @@ def build_humanoid_walk(plan: FootstepPlan, robot: RobotConfig | None = None,
         knees = {1.0: control_model.left_foot.knee_q_index, -1.0: control_model.right_foot.knee_q_index}
         nx = control_plant.num_positions() + control_plant.num_velocities()
         toe = builder.AddNamedSystem("toe_off_switch", ToeOffSwitch(
-            plan.foot.length, plan.foot.width, knees, s.control_period, s.toe_off_knee_threshold, n_state=nx))
+            plan.foot.length, plan.foot.width, knees, s.control_period, s.toe_off_knee_threshold, n_state=nx,
+            external_force=(mass_hat, b) if told else None))
         projection = builder.AddNamedSystem("toe_off_ecmp_projection", ToeOffEcmpProjection(
-            plan.foot.length, plan.foot.width, mass_hat, dz, s.controller_g))
+            plan.foot.length, plan.foot.width, mass_hat, dz, s.controller_g, external_wrench=told))
         builder.Connect(sm.GetOutputPort("support"), toe.GetInputPort("support"))
         builder.Connect(gen.GetOutputPort("ecmp_desired"), toe.GetInputPort("ecmp_desired"))
         builder.Connect(state, toe.GetInputPort("plant_state"))
@@ -385,7 +389,15 @@ def build_humanoid_walk(plan: FootstepPlan, robot: RobotConfig | None = None,
         adjuster = builder.AddNamedSystem("step_adjuster", HumanoidStepAdjuster(
             plan, generator=s.generator, delta_z_vrp=dz, g=s.controller_g, n_preview=s.n_preview, terrain=known,
             period=s.control_period, params=s.step_adjustment_params))
-        builder.Connect(estimator.GetOutputPort("dcm"), adjuster.GetInputPort("dcm"))
+        dcm_port = estimator.GetOutputPort("dcm")
+        if lean is not None:  # the adjuster plans on the plan without the lean: it sees xi - s (C++ systems)
+            relative = builder.AddNamedSystem("dcm_relative_to_lean", Adder(2, 3))
+            minus = builder.AddNamedSystem("minus_vrp_shift", Gain(-1.0, 3))
+            builder.Connect(gen.GetOutputPort("vrp_shift"), minus.get_input_port())
+            builder.Connect(dcm_port, relative.get_input_port(0))
+            builder.Connect(minus.get_output_port(), relative.get_input_port(1))
+            dcm_port = relative.get_output_port()
+        builder.Connect(dcm_port, adjuster.GetInputPort("dcm"))
         builder.Connect(sm.GetOutputPort("support"), adjuster.GetInputPort("support"))
         builder.Connect(source.GetOutputPort("footstep_plan"), adjuster.GetInputPort("footstep_plan"))
         builder.Connect(adjuster.GetOutputPort("step_adjustment"), source.GetInputPort("step_adjustment"))
@@ -396,6 +408,12 @@ def build_humanoid_walk(plan: FootstepPlan, robot: RobotConfig | None = None,
     if told:
         external, told_wrench = _add_external_wrench(builder, s, pushes, plant, sensor, control_plant,
                                                      control_model, state, com_position, qp)
+    if lean is not None:
+        builder.Connect(external["known_external_wrench"].GetOutputPort("external_wrench"),
+                        gen.GetInputPort("external_wrench"))
+    if told and s.toe_off:  # the feet's eCMP in the toe-off support polygon (eq. 10)
+        builder.Connect(told_wrench, toe.GetInputPort("external_wrench"))
+        builder.Connect(told_wrench, projection.GetInputPort("external_wrench"))
 
     # The logs. vrp_desired, dcm, vrp_command and ecmp_command are derived afterwards
     # (DerivedLogs) from the ports named with "_": no Python call per tick for them.
