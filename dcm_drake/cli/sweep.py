@@ -14,7 +14,7 @@ from dcm_drake.core.settings import ENGINES
 from dcm_drake.engines.mujoco_model import INSTALL_HINT as MUJOCO_INSTALL_HINT
 from dcm_drake.engines.mujoco_model import mujoco_available
 from dcm_drake.errors import InvalidInputError
-from dcm_drake.experiments.sweeps import format_rates, run_sweep, sweep_scenarios, write_sweep
+from dcm_drake.experiments.sweeps import blind, format_rates, run_sweep, sweep_scenarios, write_sweep
 from dcm_drake.experiments.sweeps.sensing import format_sensing, run_sensing_sweep, write_sensing_sweep
 from dcm_drake.runtime import monte_carlo
 from dcm_drake.runtime.monte_carlo import BACKENDS, MAX_JOBS, SEED_MAX
@@ -40,11 +40,15 @@ def add_sweep_parser(sub) -> None:
             "               steps and standing 8 s, its measured growth rates against the closed form\n"
             "  sensing      the humanoid on !Typical sensors with the state estimator in the loop over the\n"
             "               sensors' delay (0, 2, 5, 10, 20 ms) x noise scale (0, 1, 3, 10): per cell the\n"
-            "               4-step walk and a 20 N s push (serial backend; --runs per cell, default 1)\n\n"
+            "               4-step walk and a 20 N s push (serial backend; --runs per cell, default 1)\n"
+            "  blind        the scenario blind_step_down (10 x 0.3 m, CDS, the map flat) on an unseen !Step of each\n"
+            "               --step-heights and on an unseen !BlockField of each --block-ranges (seeds 0 ..\n"
+            "               --block-seeds - 1), with and without controller.touchdown_detection (serial;\n"
+            "               --out DIR/sweep.json is rewritten after every run and its runs are not run again)\n\n"
             "Run i's seed is the i-th draw of pydrake's RandomGenerator(--seed): the same runs on every\n"
             "backend. Exit status 0: the sweep ran (falls are its data); 2: bad input."))
-    p.add_argument("sweep", choices=("pushes", "model-error", "sensing"), metavar="SWEEP",
-                   help="pushes, model-error or sensing")
+    p.add_argument("sweep", choices=("pushes", "model-error", "sensing", "blind"), metavar="SWEEP",
+                   help="pushes, model-error, sensing or blind")
     g = p.add_argument_group("sweep")
     g.add_argument("--model", choices=("humanoid", "pip", "reduced"), default="humanoid",
                    help="pushes: humanoid or pip; model-error: humanoid or reduced (default humanoid)")
@@ -63,6 +67,18 @@ def add_sweep_parser(sub) -> None:
     g.add_argument("--engine", choices=ENGINES, default="drake",
                    help="the physics engine of the humanoid pushes sweep: drake (SAP, the default) or mujoco (pip install "
                    "'dcm_drake[mujoco]')")
+    g = p.add_argument_group("blind")
+    g.add_argument("--step-heights", metavar="CM,...", default=_cm(blind.STEP_HEIGHTS),
+                   help="blind: the unseen steps' heights in cm, up > 0, down < 0 (write --step-heights=-5,2; '' "
+                   "for none) (default %(default)s)")
+    g.add_argument("--block-ranges", metavar="CM,...", default=_cm(blind.BLOCK_RANGES),
+                   help="blind: the unseen block fields' height ranges +/- in cm ('' for none) (default %(default)s)")
+    g.add_argument("--block-seeds", type=int, default=blind.N_SEEDS, metavar="N",
+                   help="blind: block fields of seeds 0 .. N-1 per range (default %(default)s)")
+    g.add_argument("--detection", choices=tuple(blind.DETECTION_CHOICES), default="both",
+                   help="blind: controller.touchdown_detection on, off or both (default both)")
+    g.add_argument("--walk-steps", type=int, default=10, metavar="N",
+                   help="blind: steps of the 0.3 m walk, 4 to 10 (default 10)")
     g = p.add_argument_group("execution")
     g.add_argument("--backend", choices=BACKENDS, default="drake",
                    help="drake: pydrake's MonteCarloSimulation (serial in pydrake; --jobs > 1 runs chunks of "
@@ -98,6 +114,8 @@ def cmd_sweep(args) -> int:
     out = _Output(args.quiet)
     if args.sweep == "sensing":
         return _cmd_sensing(args, out)
+    if args.sweep == "blind":
+        return _cmd_blind(args, out)
     allowed = {"pushes": ("humanoid", "pip"), "model-error": ("humanoid", "reduced")}[args.sweep]
     if args.model not in allowed:
         raise InvalidInputError("--model", f"must be one of {', '.join(allowed)} for the {args.sweep} sweep",
@@ -188,6 +206,43 @@ def _cmd_sensing(args, out: _Output) -> int:
     out.result(format_sensing(sweep))
     if args.out:
         for path in write_sensing_sweep(sweep, args.out):
+            out.wrote(path)
+    out.print_written()
+    return EXIT_OK
+
+
+def _cm(values) -> str:
+    return ",".join(f"{100 * v:g}" for v in values)
+
+
+def _cmd_blind(args, out: _Output) -> int:
+    """``dcm-walk sweep blind``."""
+    for name, default in (("step_adjustment", None), ("scheduler", None), ("runs", None), ("model", "humanoid"),
+                          ("sensors", "ideal"), ("engine", "drake"), ("backend", "drake"), ("jobs", 1), ("seed", 0)):
+        if getattr(args, name) != default:
+            raise InvalidInputError(f"--{name.replace('_', '-')}", "is not an option of the blind sweep (serial, "
+                                    "the humanoid on drake; --block-seeds sets the block fields)", getattr(args, name))
+    heights = blind.parse_cm_list("--step-heights", args.step_heights)
+    ranges = blind.parse_cm_list("--block-ranges", args.block_ranges)
+    runs = blind.blind_runs(heights, ranges, args.block_seeds, args.detection, args.walk_steps)
+    check_outputs(args)
+    out.note(f"sweep blind: {len(runs)} walk(s) of {args.walk_steps} x 0.3 m (scenario {blind.SCENARIO}, map flat), "
+             f"detection {args.detection}, serial" + (f", resuming from {args.out / 'sweep.json'}"
+                                                     if args.out and (args.out / "sweep.json").is_file() else "")
+             + " ...")
+
+    def progress(run, done, total, result, reused):
+        o = result["outcome"]
+        what = "walked" if o["walked"] else (f"fell at {o['fall_time']:.2f} s ({o['fall_cause']})" if o["fell"]
+                                             else f"{o['steps_completed']} steps")
+        cpu = "in sweep.json" if reused else f"{result['cpu_s']:.1f} s CPU"
+        out.note(f"  {done:>{len(str(total))}}/{total} {run.label}: {what}, {o['qp_failures']} QP failures, DCM error "
+                 f"{1e3 * o['dcm_error_rms']:.1f} mm rms, force change {o['force_jump_over_weight']:.2f} weights ({cpu})")
+
+    sweep = blind.run_blind_sweep(runs, out=args.out, progress=progress)
+    out.result(blind.format_blind(sweep))
+    if args.out:
+        for path in blind.write_blind_sweep(sweep, args.out):
             out.wrote(path)
     out.print_written()
     return EXIT_OK
