@@ -42,7 +42,8 @@ def test_each_run_is_the_shipped_blind_scenario_on_its_world(run):
     (["--step-heights=0"], "--step-heights"), (["--step-heights=-40"], "--step-heights"),
     (["--step-heights=nan"], "--step-heights"), (["--step-heights=2,x"], "--step-heights"),
     (["--block-ranges=-2"], "--block-ranges"), (["--block-seeds", "0"], "--block-seeds"),
-    (["--walk-steps", "3"], "--walk-steps"), (["--runs", "5"], "--runs"), (["--backend", "dask"], "--backend"),
+    (["--walk-steps", "3"], "--walk-steps"), (["--walk-steps", "0", "--step-heights="], "--walk-steps"),
+    (["--runs", "5"], "--runs"), (["--backend", "dask"], "--backend"),
     (["--step-heights=", "--block-ranges="], "--step-heights")])
 def test_blind_sweep_bad_input_exits_2_naming_the_option(argv, option, capsys, tmp_path):
     assert main(["sweep", "blind", *argv, "--out", str(tmp_path / "o")]) == 2
@@ -52,15 +53,16 @@ def test_blind_sweep_bad_input_exits_2_naming_the_option(argv, option, capsys, t
 
 @pytest.mark.slow
 def test_a_sweep_cell_is_the_direct_walk_of_its_scenario(tmp_path, capsys):
-    """One cell (a 2 cm step up, detection on, 4 steps: the 4th lands beyond the edge) of the
-    sweep against ``dcm-walk walk blind_step_down --set ...`` run on its own; then the sweep
-    resumed from its sweep.json runs nothing again."""
+    """One cell of the sweep (blocks +/-5 cm, seed 0, detection on, one step: the right foot
+    lands on the unseen block of column 0, 2.3 cm below the flat map) against ``dcm-walk walk
+    blind_step_down --set ...`` run on its own; resumed from its sweep.json, the sweep runs
+    nothing again."""
     out = tmp_path / "sweep"
-    argv = ["sweep", "blind", "--step-heights=2", "--block-ranges=", "--detection", "on", "--walk-steps", "4",
-            "--out", str(out)]
+    argv = ["sweep", "blind", "--step-heights=", "--block-ranges=5", "--block-seeds", "1", "--detection", "on",
+            "--walk-steps", "1", "--out", str(out)]
     assert main(argv) == 0
     text = capsys.readouterr().out
-    assert "1/1 step +2 cm, detection on" in text and "wrote" in text and (out / "sweep.png").is_file()
+    assert "1/1 blocks +/-5 cm seed 0, detection on" in text and "wrote" in text and (out / "sweep.png").is_file()
     sweep = strict_json.loads((out / "sweep.json").read_text())
     (run,) = sweep["runs"]
     walk = ["walk", "blind_step_down", "--quiet", "--out", str(tmp_path / "walk")]
@@ -70,9 +72,12 @@ def test_a_sweep_cell_is_the_direct_walk_of_its_scenario(tmp_path, capsys):
     direct = strict_json.loads((tmp_path / "walk" / "walk_summary.json").read_text())
     for key in blind.RUN_KEYS:
         assert run["outcome"][key] == direct[key], key
-    assert run["outcome"]["walked"] is (not direct["fell"] and direct["steps_completed"] == 4)
-    assert direct["max_touchdown_height_error"] == pytest.approx(0.02, abs=2e-3)  # the 4th foot found the step
+    assert run["outcome"]["walked"] is (not direct["fell"] and direct["steps_completed"] == 1)
+    block = BlockField(height_range=0.05, seed=0).heights[0, 1]  # column 0, the right lane (lane 1)
+    assert block == pytest.approx(-0.023, abs=1e-3)
+    assert direct["late_touchdowns"] == 1
+    assert direct["max_touchdown_height_error"] == pytest.approx(block, abs=2e-3)  # the sole on the block's top
     (cell,) = sweep["table"]
-    assert (cell["kind"], cell["value_m"], cell["touchdown_detection"], cell["runs"]) == ("step", 0.02, True, 1)
+    assert (cell["kind"], cell["value_m"], cell["touchdown_detection"], cell["runs"]) == ("blocks", 0.05, True, 1)
     assert main(argv) == 0
     assert "(in sweep.json)" in capsys.readouterr().out

@@ -78,7 +78,8 @@ def add_sweep_parser(sub) -> None:
     g.add_argument("--detection", choices=tuple(blind.DETECTION_CHOICES), default="both",
                    help="blind: controller.touchdown_detection on, off or both (default both)")
     g.add_argument("--walk-steps", type=int, default=10, metavar="N",
-                   help="blind: steps of the 0.3 m walk, 4 to 10 (default 10)")
+                   help="blind: steps of the 0.3 m walk, 1 to 10 (at least 4 with --step-heights: the 4th is the first "
+                   "beyond the edge) (default 10)")
     g = p.add_argument_group("execution")
     g.add_argument("--backend", choices=BACKENDS, default="drake",
                    help="drake: pydrake's MonteCarloSimulation (serial in pydrake; --jobs > 1 runs chunks of "

@@ -108,9 +108,12 @@ def check_grid(step_heights, block_ranges, n_seeds: int, n_steps: int) -> None:
         raise InvalidInputError("--step-heights", "and --block-ranges are both empty: nothing to run", "")
     if not isinstance(n_seeds, (int, np.integer)) or not 1 <= n_seeds <= N_SEEDS_MAX:
         raise InvalidInputError("--block-seeds", f"must be an integer in [1, {N_SEEDS_MAX}]", n_seeds)
-    if not isinstance(n_steps, (int, np.integer)) or not 4 <= n_steps <= 10:
-        raise InvalidInputError("--walk-steps", "must be an integer in [4, 10] (step 4 is the first beyond the "
-                                f"step's edge at x = {STEP_EDGE_X:g} m; a block field has 10 columns)", n_steps)
+    if not isinstance(n_steps, (int, np.integer)) or not 1 <= n_steps <= 10:
+        raise InvalidInputError("--walk-steps", "must be an integer in [1, 10] (a block field has 10 columns)",
+                                n_steps)
+    if step_heights and n_steps < 4:
+        raise InvalidInputError("--walk-steps", f"must be >= 4 with --step-heights: step 4 is the first beyond the "
+                                f"step's edge at x = {STEP_EDGE_X:g} m", n_steps)
 
 
 def blind_runs(step_heights=STEP_HEIGHTS, block_ranges=BLOCK_RANGES, n_seeds: int = N_SEEDS,
@@ -217,7 +220,10 @@ def write_blind_sweep(sweep: dict, folder: Path) -> list[Path]:
         ax.set_ylabel("walked (share of runs)")
         ax.set_title(title)
         ax.grid(True, alpha=0.3)
-        ax.legend(loc="lower left" if kind == "blocks" else "lower center", fontsize=8)
+        if ax.get_lines():
+            ax.legend(loc="lower left" if kind == "blocks" else "lower center", fontsize=8)
+        else:
+            ax.text(0.5, 0.5, "not in this sweep", ha="center", va="center", transform=ax.transAxes)
     fig.suptitle("Blind walks: plan on flat ground, 10 x 0.3 m CDS, default humanoid")
     fig.tight_layout()
     png = folder / "sweep.png"
