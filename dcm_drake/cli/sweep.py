@@ -41,10 +41,10 @@ def add_sweep_parser(sub) -> None:
             "  sensing      the humanoid on !Typical sensors with the state estimator in the loop over the\n"
             "               sensors' delay (0, 2, 5, 10, 20 ms) x noise scale (0, 1, 3, 10): per cell the\n"
             "               4-step walk and a 20 N s push (serial backend; --runs per cell, default 1)\n"
-            "  blind        the scenario blind_step_down (10 x 0.3 m, CDS, the map flat) on an unseen !Step of each\n"
-            "               --step-heights and on an unseen !BlockField of each --block-ranges (seeds 0 ..\n"
-            "               --block-seeds - 1), with and without controller.touchdown_detection (serial;\n"
-            "               --out DIR/sweep.json is rewritten after every run and its runs are not run again)\n\n"
+            "  blind        the scenario blind_step_down (10 x 0.3 m, CDS, the map flat) on an unseen\n"
+            "               !Step of each --step-heights and an unseen !BlockField of each --block-ranges\n"
+            "               (seeds 0 .. --block-seeds - 1), with and without touchdown detection (serial;\n"
+            "               --out DIR/sweep.json is rewritten after every run; runs in it are not rerun)\n\n"
             "Run i's seed is the i-th draw of pydrake's RandomGenerator(--seed): the same runs on every\n"
             "backend. Exit status 0: the sweep ran (falls are its data); 2: bad input."))
     p.add_argument("sweep", choices=("pushes", "model-error", "sensing", "blind"), metavar="SWEEP",
