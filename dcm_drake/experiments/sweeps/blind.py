@@ -185,7 +185,7 @@ def format_blind(sweep: dict) -> str:
     lines = [(f"blind walks ({sweep['scenario']}, map flat): walked / runs, QP failures, median DCM error rms, "
               "largest 1-tick foot-force change / weight"),
              f"  {'world':22s} {'detection on':>36s} {'detection off':>36s}"]
-    for (kind, value), by in sorted(rows.items()):
+    for (kind, value), by in sorted(rows.items(), key=lambda kv: (kv[0][0] != "step", kv[0][1])):
         name = f"!Step {100 * value:+g} cm" if kind == "step" else f"!BlockField +/-{100 * value:g} cm"
         cols = []
         for td in (True, False):
@@ -211,17 +211,24 @@ def write_blind_sweep(sweep: dict, folder: Path) -> list[Path]:
                 continue
             x = [100 * c["value_m"] for c in cells]
             y = [c["success_rate"] for c in cells]
-            ax.plot(x, y, style, label=f"touchdown detection {'on' if td else 'off'}")
+            label = f"touchdown detection {'on' if td else 'off'}"
+            color = "C0" if td else "C1"
+            for part in ([i for i, v in enumerate(x) if v < 0], [i for i, v in enumerate(x) if v > 0]):
+                if part:  # steps down and steps up: separate lines (no line through the flat map)
+                    ax.plot([x[i] for i in part], [y[i] for i in part], style, color=color, label=label)
+                    label = None
             for xi, yi, c in zip(x, y, cells):
                 ax.annotate(f"{c['walked']}/{c['runs']}", (xi, yi), textcoords="offset points",
                             xytext=(0, 6 if td else -12), ha="center", fontsize=8)
+        if kind == "step":
+            ax.axvline(0.0, color="0.6", lw=0.8, ls=":")
         ax.set_ylim(-0.1, 1.15)
         ax.set_xlabel("step height [cm]" if kind == "step" else "block height range +/- [cm]")
         ax.set_ylabel("walked (share of runs)")
         ax.set_title(title)
         ax.grid(True, alpha=0.3)
         if ax.get_lines():
-            ax.legend(loc="lower left" if kind == "blocks" else "lower center", fontsize=8)
+            ax.legend(loc="center left", fontsize=8)
         else:
             ax.text(0.5, 0.5, "not in this sweep", ha="center", va="center", transform=ax.transAxes)
     fig.suptitle("Blind walks: plan on flat ground, 10 x 0.3 m CDS, default humanoid")
