@@ -227,7 +227,7 @@ def write_blind_sweep(sweep: dict, folder: Path) -> list[Path]:
         ax.set_ylabel("walked (share of runs)")
         ax.set_title(title)
         ax.grid(True, alpha=0.3)
-        if ax.get_lines():
+        if ax.get_legend_handles_labels()[0]:
             ax.legend(loc="center left", fontsize=8)
         else:
             ax.text(0.5, 0.5, "not in this sweep", ha="center", va="center", transform=ax.transAxes)
