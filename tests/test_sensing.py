@@ -13,7 +13,9 @@ from pydrake.systems.primitives import Sine
 
 from dcm_drake.builders.humanoid_walk import build_humanoid_walk
 from dcm_drake.builders.sensing import sensor_chain
+from dcm_drake.cli import main
 from dcm_drake.core.sensing import SensorSettings, check_sensor_timing, quantize, typical_sensors
+from dcm_drake.experiments.sweeps.sensing import _largest
 from dcm_drake.core.state_estimation import (
     exp_so3,
     integrate_gyro,
@@ -23,6 +25,7 @@ from dcm_drake.core.state_estimation import (
     quaternion_from_matrix,
 )
 from dcm_drake.errors import InvalidInputError
+from dcm_drake.formats import strict_json
 from dcm_drake.scenario.files import load_scenario, resolve_scenario_path
 from dcm_drake.scenario.setup import walk_setup
 
@@ -198,3 +201,47 @@ def test_unknown_imu_frame_is_refused_by_name():
     with pytest.raises(InvalidInputError) as error:
         build_humanoid_walk(setup.plan, setup.robot, setup.settings)
     assert error.value.field == "sensors.imu_frame"
+
+
+@pytest.mark.parametrize("argv, option", [
+    (["--delays", "1.5"], "--delays"),  # not a whole number of 1 ms control periods
+    (["--delays=-2"], "--delays"),
+    (["--delays", "5,5"], "--delays"),
+    (["--delays", "x"], "--delays"),
+    (["--noise-scales=-1"], "--noise-scales"),
+    (["--noise-scales", "nan"], "--noise-scales"),
+])
+def test_sensing_sweep_grid_bad_input_exits_2_naming_the_option(argv, option, capsys, tmp_path):
+    assert main(["sweep", "sensing", *argv, "--out", str(tmp_path / "o")]) == 2
+    assert option in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()  # refused before anything ran
+
+
+def test_largest_walking_cell_is_null_without_its_reference_row():
+    """The sensing sweep's "largest delay at !Typical noise" needs the nominal noise in the
+    grid and "largest noise without delay" needs the zero delay: otherwise null, not a
+    value read from another row."""
+    table = [[1.0, 1.0], [1.0, 0.0]]  # rows: delays, columns: noise scales
+    assert _largest(table, (0.0, 0.01), (1.0, 3.0)) == {"delay_s_at_typical_noise": 0.01,
+                                                        "noise_scale_without_delay": 3.0}
+    assert _largest(table, (0.002, 0.01), (3.0, 10.0)) == {"delay_s_at_typical_noise": None,
+                                                           "noise_scale_without_delay": None}
+
+
+@pytest.mark.slow
+def test_sensing_sweep_walks_at_20_ms_and_falls_at_40_ms(tmp_path, capsys):
+    """README (the sensing sweep): at the grid's largest delay (20 ms, nominal noise) the
+    walk and the 20 N s push both succeed, the walk's DCM error 20.5 mm rms in the README's
+    table; beyond the grid, at 40 ms, the walk falls after 2 steps and the push is not
+    recovered. (~68 CPU-s: 4 runs through the CLI.)"""
+    out = tmp_path / "s"
+    assert main(["sweep", "sensing", "--delays", "20,40", "--noise-scales", "1", "--out", str(out), "--quiet"]) == 0
+    sweep = strict_json.loads((out / "sweep.json").read_text())
+    cells = {(c["variant"], round(1e3 * c["delay_s"])): c["runs"][0]["outcome"] for c in sweep["cells"]}
+    assert cells["walk", 20]["success"] and cells["push", 20]["success"]
+    # The README's table ran on bcb3670 (20.5 mm); this code reaches 20.25 mm: 5 % is ~4x that gap.
+    assert 1e3 * cells["walk", 20]["dcm_error_rms"] == pytest.approx(20.5, rel=0.05)
+    assert cells["walk", 40]["fell"] and cells["walk", 40]["steps_completed"] == 2
+    assert not cells["push", 40]["success"]
+    assert sweep["largest_walking"]["delay_s_at_typical_noise"] == pytest.approx(0.02)
+    assert (out / "sweep.png").is_file()

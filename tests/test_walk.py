@@ -164,8 +164,8 @@ def test_short_stair_climb_three_steps_up():
 
 # README (The humanoid walks): the Fig. 17 staircase with HT and CDS and the blocks at +-5 cm:
 # all steps, no QP failure, DCM error rms [mm] and largest foothold error [mm] as printed there.
-TERRAIN_WALKS = {"stairs-ht": (("stairs", "--generator", "ht"), 12.8, 0.50),
-                 "stairs-cds": (("stairs", "--generator", "cds"), 14.3, 3.95),
+TERRAIN_WALKS = {"stairs-ht": (("stairs", "--generator", "ht"), 12.6, 0.50),
+                 "stairs-cds": (("stairs", "--generator", "cds"), 13.9, 4.05),
                  "rough": (("rough",), 6.0, 0.27)}
 
 

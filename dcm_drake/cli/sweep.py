@@ -3,18 +3,21 @@
 
 from __future__ import annotations
 
+import math
 import re
 from pathlib import Path
 
 import numpy as np
 
 from dcm_drake.cli.common import EXIT_OK, _add_common, _Output, add_command, check_outputs
-from dcm_drake.core.sensing import typical_sensors
-from dcm_drake.core.settings import ENGINES
+from dcm_drake.core.sensing import steps_of, typical_sensors
+from dcm_drake.core.settings import ENGINES, WalkSettings
 from dcm_drake.engines.mujoco_model import INSTALL_HINT as MUJOCO_INSTALL_HINT
 from dcm_drake.engines.mujoco_model import mujoco_available
 from dcm_drake.errors import InvalidInputError
 from dcm_drake.experiments.sweeps import blind, format_rates, run_sweep, sweep_scenarios, write_sweep
+from dcm_drake.experiments.sweeps.sensing import DELAYS as SENSING_DELAYS
+from dcm_drake.experiments.sweeps.sensing import NOISE_SCALES as SENSING_NOISE_SCALES
 from dcm_drake.experiments.sweeps.sensing import format_sensing, run_sensing_sweep, write_sensing_sweep
 from dcm_drake.runtime import monte_carlo
 from dcm_drake.runtime.monte_carlo import BACKENDS, MAX_JOBS, SEED_MAX
@@ -38,8 +41,9 @@ def add_sweep_parser(sub) -> None:
             "               stability, or the humanoid (k_f / k_f,crit,stab in [0.5, 20]) walking 3\n"
             "               steps and standing 8 s, its measured growth rates against the closed form\n"
             "  sensing      the humanoid on !Typical sensors with the state estimator in the loop over the\n"
-            "               sensors' delay (0, 2, 5, 10, 20 ms) x noise scale (0, 1, 3, 10): per cell the\n"
-            "               4-step walk and a 20 N s push (serial backend; --runs per cell, default 1)\n"
+            "               sensors' delay (--delays, default 0, 2, 5, 10, 20 ms) x noise scale (--noise-scales,\n"
+            "               default 0, 1, 3, 10): per cell the 4-step walk and a 20 N s push (serial\n"
+            "               backend; --runs per cell, default 1)\n"
             "  blind        the scenario blind_step_down (10 x 0.3 m, CDS, the map flat) on an unseen\n"
             "               !Step of each --step-heights and an unseen !BlockField of each --block-ranges\n"
             "               (seeds 0 .. --block-seeds - 1), with and without touchdown detection (serial;\n"
@@ -66,6 +70,12 @@ def add_sweep_parser(sub) -> None:
     g.add_argument("--engine", choices=ENGINES, default="drake",
                    help="the physics engine of the humanoid pushes sweep: drake (SAP, the default) or mujoco (pip install "
                    "'dcm_drake[mujoco]')")
+    g = p.add_argument_group("sensing")
+    g.add_argument("--delays", metavar="MS,...", default=_list(1e3 * d for d in SENSING_DELAYS),
+                   help="sensing: the sensors' delays in ms, each a whole number of control periods "
+                   "(default %(default)s)")
+    g.add_argument("--noise-scales", metavar="X,...", default=_list(SENSING_NOISE_SCALES),
+                   help="sensing: the noise scales, times !Typical's noise and biases (default %(default)s)")
     g = p.add_argument_group("blind")
     g.add_argument("--step-heights", metavar="CM,...", default=_cm(blind.STEP_HEIGHTS),
                    help="blind: the unseen steps' heights in cm, up > 0, down < 0 (write --step-heights=-5,2; '' "
@@ -186,17 +196,39 @@ def _cmd_sensing(args, out: _Output) -> int:
         if getattr(args, name) is not None:
             raise InvalidInputError(f"--{name.replace('_', '-')}", "is not an option of the sensing sweep",
                                     getattr(args, name))
+    delays = tuple(1e-3 * d for d in _nonnegative_list("--delays", args.delays))
+    noise_scales = _nonnegative_list("--noise-scales", args.noise_scales)
+    for d in delays:
+        steps_of(d, WalkSettings().control_period, "--delays")
     check_outputs(args)
-    out.note(f"sweep sensing on the humanoid: {runs} run(s) per cell, seed {args.seed}, serial ...")
+    out.note(f"sweep sensing on the humanoid: {runs} run(s) per cell, delays {args.delays} ms, noise scales "
+             f"{args.noise_scales}, seed {args.seed}, serial ...")
 
     def progress(label, done, total, result):
         o = result["outcome"]
         out.note(f"  {label} {done}/{total}: {'success' if o.get('success') else 'failure'} "
                  f"({result.get('cpu_s', 0.0):.1f} s CPU)")
 
-    sweep = run_sensing_sweep(runs, args.seed, progress=progress)
+    sweep = run_sensing_sweep(runs, args.seed, delays=delays, noise_scales=noise_scales, progress=progress)
     out.finish(format_sensing(sweep), write_sensing_sweep(sweep, args.out) if args.out else ())
     return EXIT_OK
+
+
+def _list(values) -> str:
+    return ",".join(f"{v:g}" for v in values)
+
+
+def _nonnegative_list(option: str, text: str) -> tuple[float, ...]:
+    """``"0,2,5"`` -> ``(0.0, 2.0, 5.0)``: one or more finite numbers >= 0, no repeats."""
+    try:
+        values = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        raise InvalidInputError(option, "must be comma-separated numbers", text) from None
+    if not all(math.isfinite(v) and v >= 0.0 for v in values):
+        raise InvalidInputError(option, "must be finite numbers >= 0", text)
+    if len(set(values)) != len(values):
+        raise InvalidInputError(option, "must not repeat a value", text)
+    return values
 
 
 def _cm(values) -> str:

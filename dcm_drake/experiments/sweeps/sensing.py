@@ -98,10 +98,13 @@ def _largest(table, delays, noise_scales) -> dict:
     """The largest delay at which every run walked at the nominal (!Typical) noise, and the
     largest noise scale at which every run walked without delay (null: none)."""
     t = np.array(table)
-    j1 = list(noise_scales).index(1.0) if 1.0 in noise_scales else 0
-    i0 = list(delays).index(0.0) if 0.0 in delays else 0
-    ok_delays = [d for i, d in enumerate(delays) if t[i, j1] == 1.0]
-    ok_noise = [n for j, n in enumerate(noise_scales) if t[i0, j] == 1.0]
+    ok_delays, ok_noise = [], []
+    if 1.0 in noise_scales:  # (null when the grid has no nominal noise or no zero delay)
+        j1 = list(noise_scales).index(1.0)
+        ok_delays = [d for i, d in enumerate(delays) if t[i, j1] == 1.0]
+    if 0.0 in delays:
+        i0 = list(delays).index(0.0)
+        ok_noise = [n for j, n in enumerate(noise_scales) if t[i0, j] == 1.0]
     return {"delay_s_at_typical_noise": max(ok_delays) if ok_delays else None,
             "noise_scale_without_delay": max(ok_noise) if ok_noise else None}
 
