@@ -140,9 +140,10 @@ def test_standing_estimate_settles_without_bias():
 
 #: README, "Sensing and state estimation": the row the suite replays, ``dcm-walk walk
 #: flat_sensed --set plan.n_steps=4`` (seed 0, deterministic: the printed digits). [mm, mrad, mm/s]
-FLAT_SENSED_4 = {"dcm_error_vs_truth_rms": "3.39", "dcm_error_vs_truth_max": "8.0", "dcm_error_vs_estimate_rms": "3.07",
-                 "estimated_dcm_rms": "1.20", "estimated_dcm_max": "3.0", "base_position": "0.77",
-                 "base_orientation": "0.19", "base_velocity": "2.0", "base_drift_per_step": "0.18"}
+#: Re-measured after issue 28's load-share change (before it: 3.39 / 8.0, 3.07, 1.20, 0.77 mm, 0.18 mm).
+FLAT_SENSED_4 = {"dcm_error_vs_truth_rms": "3.42", "dcm_error_vs_truth_max": "8.1", "dcm_error_vs_estimate_rms": "3.04",
+                 "estimated_dcm_rms": "1.26", "estimated_dcm_max": "3.0", "base_position": "0.87",
+                 "base_orientation": "0.19", "base_velocity": "2.0", "base_drift_per_step": "0.23"}
 
 
 def test_the_readme_s_sensed_walk_row(tmp_path):
