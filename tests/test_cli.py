@@ -261,9 +261,14 @@ def test_the_bench_sections_are_importable():
 def test_ctrl_c_ends_the_meshcat_server_cleanly(tmp_path):
     """The real thing: a subprocess serving Meshcat after a walk gets SIGINT."""
     env = dict(os.environ, PYTHONUNBUFFERED="1")
+    # Ctrl-C as a user's terminal delivers it: SIGINT at its default disposition in the child.
+    # Python turns SIGINT into KeyboardInterrupt only if the parent left it at the default, and
+    # a test process may have it ignored (a worker or an earlier test that set SIG_IGN), which
+    # the child would inherit and never stop.
     proc = subprocess.Popen([sys.executable, "-m", "dcm_drake.cli", "walk", "flat", "--duration", "0.1",
                              "--quiet", "--meshcat"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            env=env, cwd=tmp_path)
+                            env=env, cwd=tmp_path,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     lines = []
     try:
         for line in proc.stdout:

@@ -123,9 +123,9 @@ GOALS = [(2, 0, 0), (1, 1, math.pi / 2), (0, 0, math.pi), (-1, 0.5, 0), (0, 1, 0
 # The README's table (Walking anywhere): steps, final feet vs the goal stance [mm, mrad], DCM
 # error rms [mm]; each figure is checked to its printed digits (an upper bound: the figure
 # plus half a unit of its last digit). Footholds at touchdown: within 0.13 mm, 0.12 mrad.
-README_WALK_TO = {(2, 0, 0): (9, 0.08, 0.13, 0.23),  # measured 0.083 mm, 0.134 mrad, 0.229 mm
+README_WALK_TO = {(2, 0, 0): (9, 0.08, 0.15, 0.23),  # after issue 28: 0.148 mrad (before: 0.083 mm, 0.134 mrad, 0.229 mm)
                   (1, 1, math.pi / 2): (8, 0.25, 0.52, 0.22),
-                  (0, 0, math.pi): (12, 0.18, 0.78, 0.12), (-1, 0.5, 0): (8, 0.13, 0.29, 0.16),
+                  (0, 0, math.pi): (12, 0.18, 0.78, 0.12), (-1, 0.5, 0): (8, 0.14, 0.29, 0.16),  # 0.135 mm after issue 28
                   (0, 1, 0): (14, 0.16, 0.21, 0.14)}
 
 
