@@ -228,7 +228,8 @@ def test_dcm_modes_match_33_in_x_and_z_and_the_stated_y_mode(report):
     x, y, z = (complex(*e) for e in case["eig_dcm_mode"])
     assert rel(x, -case["k_xi"]) < 0.043  # stated 3.6 % (measured 3.60 %)
     assert rel(z, -case["k_xi"]) < 0.033  # stated 2.7 % (measured 2.72 %)
-    assert y == pytest.approx(-4.396, abs=5e-4)  # stated: 9.9 % off, -4.396 (measured -4.3958)
+    # stated: 3.6 % off, -4.1455 (measured -4.14545; before issue 28's load-share change 9.9 % off, -4.396)
+    assert y == pytest.approx(-4.1455, abs=5e-5)
 
 
 @pytest.mark.slow
@@ -237,8 +238,9 @@ def test_kf_crit_stab_matches_46(report):
     b = case["b"]
     assert case["kf_crit_stab"]["formula"] == pytest.approx(kf_crit_routh_hurwitz(4.0, b), rel=1e-12)
     linearized = case["kf_crit_stab"]["linearized"]
-    # stated: 1.8861 against (46)'s 1.8471, 2.1 % above (measured 2.11 %)
-    assert linearized == pytest.approx(1.8861, abs=5e-5)
+    # stated: 1.8640 against (46)'s 1.8471, 0.92 % above (measured 1.86404; 1.8861 before issue 28's
+    # load-share change)
+    assert linearized == pytest.approx(1.8640, abs=5e-5)
     assert 0.0 < linearized / kf_crit_routh_hurwitz(4.0, b) - 1.0 < 0.025
 
 
@@ -268,15 +270,15 @@ def test_simulated_growth_rates_match_the_dominant_eigenvalue(report):
     assert {r["stable"] for r in runs} == {True, False}
     for r in runs:
         assert (r["growth_rate_simulated"] > 0) == (not r["stable"])
-        # stated 0.2 % (+0.3344 vs +0.3337, -0.8143 vs -0.8158; measured 0.22 / 0.19 %)
+        # stated 0.2 % (+0.3378 vs +0.3371, -0.7945 vs -0.7961; measured 0.22 / 0.20 %)
         assert r["growth_rate_simulated"] == pytest.approx(r["dominant_eigenvalue"][0], rel=3e-3)
         # the lag's Jacobian derived from the reference lag equals the direct linearization
         # (either member of the complex pair)
         derived, direct = r["dominant_eigenvalue_from_reference_lag"], r["dominant_eigenvalue"]
         assert complex(derived[0], abs(derived[1])) == pytest.approx(complex(direct[0], abs(direct[1])), rel=1e-3)
     stable = {r["stable"]: r for r in runs}
-    assert stable[False]["growth_rate_simulated"] == pytest.approx(0.3344, abs=5e-5)
-    assert stable[True]["growth_rate_simulated"] == pytest.approx(-0.8143, abs=5e-5)
+    assert stable[False]["growth_rate_simulated"] == pytest.approx(0.3378, abs=5e-5)
+    assert stable[True]["growth_rate_simulated"] == pytest.approx(-0.7945, abs=5e-5)
 
 
 # --------------------------------------------------------------------------- command line

@@ -59,6 +59,12 @@ the simulated DCM error) compared with the dominant DCM-visible eigenvalue.
 
 Measured (the shipped humanoid, b = 0.2914 s; ``dcm-walk robustness --humanoid``)
 ----------------------------------------------------------------------------------
+- After issue 28's load-share change (the double support's split follows the commanded
+  eCMP), at k_xi = 4: the DCM modes -4.144 (x), -4.1455 (y), -4.109 (z), within 3.7 %;
+  ``k_f,crit,stab`` 1.8640, 0.92 % above (46)'s 1.8471; simulated growth rates +0.3378 and
+  -0.7945 1/s against the dominant eigenvalues +0.3371 +- 2.806i and -0.7961 +- 4.860i
+  (0.2 %). The y mode now matches x: the 9.9 % anomaly below went with the change. The
+  figures below are from before it (the other gains not re-measured).
 - The DCM and CoM modes of (33) are within 1 % for k_xi = 2 and 8 (every axis). At
   k_xi = 4 the CoM modes are within 2.1 %, the DCM modes within 3.6 % (x) and 2.7 % (z),
   and the y DCM mode is 9.9 % off (-4.396): it meets a cluster of whole-body modes at
