@@ -194,3 +194,62 @@ def test_known_wrench_and_its_generalized_forces_agree_with_drake():
                                atol=1e-10)
     context.SetTime(1.5)  # after the push: nothing
     assert not system.GetOutputPort("external_wrench").Eval(context).any()
+
+
+def _standing_with_payload(observer: bool):
+    """Standing 4 s (the walk never starts) with an unknown 8 kg payload 5 cm ahead of the
+    torso origin: the steady offset of the simulated robot's DCM from the reference (mean of
+    the last 0.5 s), the offset of the controller's own DCM, and (40) + (43) at the final
+    state, written here from Drake's mass queries: the controller's CoM is off by
+    ``dx = x_model - x_true`` (40: ``e = -dx``), the payload's weight is an unknown force
+    ``dF = -m_p g z`` (43: ``e = b dF / (m k_xi)``, m the model's mass)."""
+    payload = Payload("torso", 8.0, (0.05, 0.0, 0.0))
+    settings = WalkSettings(start_time=100.0, payloads=(payload,), external_force_observer=observer)
+    result = run_walk(STAND, settings, duration=4.0, progress=False)
+    walk, logs = result.walk, result.logs
+    assert not result.summary["fell"]
+    b = dcm.dcm_time_constant(walk.delta_z_vrp, settings.g)
+    t, x = logs["state"]
+    plant, ctx = walk.plant, walk.plant.CreateDefaultContext()
+    last = t >= t[-1] - 0.5
+    xi_true = []
+    for state in x[last]:
+        plant.SetPositionsAndVelocities(ctx, walk.model.instance, state)
+        xi_true.append(plant.CalcCenterOfMassPositionInWorld(ctx, [walk.model.instance])
+                       + b * plant.CalcCenterOfMassTranslationalVelocityInWorld(ctx, [walk.model.instance]))
+    x_true = plant.CalcCenterOfMassPositionInWorld(ctx, [walk.model.instance])
+    control, cctx = walk.control_plant, walk.control_plant.CreateDefaultContext()
+    control.SetPositionsAndVelocities(cctx, x[-1])
+    x_model = control.CalcCenterOfMassPositionInWorld(cctx)
+    tl, xi_d = logs["dcm_desired"]
+    _, xi = logs["dcm"]
+    ref = xi_d[tl >= tl[-1] - 0.5].mean(axis=0)
+    true_offset = np.mean(xi_true, axis=0) - ref
+    controller_offset = (xi - xi_d)[tl >= tl[-1] - 0.5].mean(axis=0)
+    e40 = x_true - x_model
+    e43 = b * np.array([0.0, 0.0, -payload.mass * settings.g]) / (walk.mass * settings.k_xi)
+    return true_offset, controller_offset, e40, e43
+
+
+@pytest.mark.slow
+def test_an_unknown_payload_leaves_the_offset_of_eqs_40_and_43():
+    """Without the observer the robot sinks: the simulated DCM's steady offset equals (40) +
+    (43) (75.1 mm down, 0.8 mm back) to the issue's 10 % of that offset (measured 76.4 mm down,
+    2.9 mm back: 3.4 % of it off, the vertical part +1.8 %)."""
+    true_offset, _, e40, e43 = _standing_with_payload(observer=False)
+    predicted = e40 + e43
+    assert np.linalg.norm(predicted) == pytest.approx(0.0751, abs=1e-3)  # b m_p g / (m k_xi) less the CoM rise
+    assert np.linalg.norm(true_offset - predicted) <= 0.10 * np.linalg.norm(predicted)
+    assert true_offset[2] / predicted[2] == pytest.approx(1.0, abs=0.10)
+
+
+@pytest.mark.slow
+def test_with_the_observer_a_payload_leaves_only_its_cog_height():
+    """With the observer the controller's DCM settles on its reference (measured 6 um) and
+    the simulated DCM's horizontal offset is under the issue's 5 mm (measured 0.21 mm); what
+    remains is (40)'s vertical part, the payload raising the CoM (8.2 mm), which no wrench
+    measurement can see: a weight's line of action fixes its point only horizontally."""
+    true_offset, controller_offset, e40, _ = _standing_with_payload(observer=True)
+    assert np.linalg.norm(controller_offset) < 2e-5  # 3 x the measured 6.1 um
+    assert np.linalg.norm(true_offset[:2]) < 5e-3
+    np.testing.assert_allclose(true_offset, e40, atol=2e-5)  # 3 x the measured 6.1 um (x: 0.214 vs 0.208 mm)

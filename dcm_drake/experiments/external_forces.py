@@ -78,9 +78,13 @@ for _name, _lean in (("pull_known_fixed_steps", "0.5"), ("pull_known_fixed_steps
           "walking 10 x 0.3 m, a known 30 N lateral pull for 4 s, without step adjustment: the plan leaning "
           "into it (0.5 s) or not (0)")
 
+# The walk closes its feet (the last step beside the other foot): in the staggered stance of
+# a walk's last step, the rear ankle of the sinking robot (eq. 43: 8 cm lower) rests on its
+# pitch limit (-1 rad; -0.85 rad without the payload), a joint-limit torque that neither (40)
+# nor (43) contain (measured: the offset then is 10.5 % below their prediction).
 _CARRY = """
 name: {name}
-plan: !StraightWalk {{n_steps: {steps}}}
+plan: !StraightWalk {{n_steps: {steps}, close_feet: true}}
 controller: {{external_force_observer: {observer}}}
 simulation: {{settle: 3.0}}
 perturbations:

@@ -11,6 +11,7 @@ plan: !StraightWalk
   step_length: 0.3
   step_width: 0.19
   first_foot: right
+  close_feet: true   # stand with the feet side by side at the end
 controller:
   generator: cds
   external_force_observer: true
