@@ -425,16 +425,18 @@ def test_humanoid_model_error_sample_standing():
 
 @pytest.mark.slow
 def test_pip_push_sweeps_200_with_and_without_step_adjustment(tmp_path):
-    """200 pushes on the PIP, the same 200 with and without step adjustment (about 2.5 CPU-minutes)."""
+    """200 pushes on the PIP, the same 200 with and without step adjustment (about 2.5 CPU-minutes):
+    the README's 56.5 % (113 of 200) and 0 % recover. Each run is a pure function of its seed,
+    so the counts are exact, not a rate within a band."""
     sweep = sweeps.run_sweep("pushes", "pip", 200, 0, backend="drake")
     sweeps.write_sweep(sweep, tmp_path)
     with_, rate = _check_push_sweep(sweep, "pip_with_step_adjustment", 200)
     without, rate_without = _check_push_sweep(sweep, "pip_without_step_adjustment", 200)
     assert np.mean(rate[:4]) >= 0.9  # up to 80 N s (1.3 m/s) step adjustment recovers (nearly) always
     assert np.mean(rate[-3:]) <= 0.2  # beyond 260 N s the steps would exceed the leg length
-    assert 0.3 < with_["rates"]["overall"]["rate"] < 0.8
-    # without adjustment the point feet cannot recover from any of these pushes
-    assert without["rates"]["overall"]["rate"] <= 0.05
+    assert sum(r["outcome"]["success"] for r in with_["runs"]) == 113  # README: 56.5 %
+    # without adjustment the point feet cannot recover from any of these pushes (README: 0 %)
+    assert sum(r["outcome"]["success"] for r in without["runs"]) == 0
     for a, b in zip(with_["runs"], without["runs"]):
         assert a["params"] == b["params"]
         assert a["outcome"]["success"] or not b["outcome"]["success"]
