@@ -81,3 +81,24 @@ def test_a_sweep_cell_is_the_direct_walk_of_its_scenario(tmp_path, capsys):
     assert (cell["kind"], cell["value_m"], cell["touchdown_detection"], cell["runs"]) == ("blocks", 0.05, True, 1)
     assert main(argv) == 0
     assert "(in sweep.json)" in capsys.readouterr().out
+
+
+@pytest.mark.slow
+def test_an_unseen_4_cm_step_up_is_walked_with_detection_and_not_without(tmp_path, capsys):
+    """README (blind walks): the sweep's +4 cm cell on a 5-step walk (the step lies between the
+    3rd and 4th footholds): with touchdown detection the robot walks it (0 QP failures; the
+    foot lands early on the step and the plan is re-anchored, measured 2.5 mm DCM error rms);
+    on timed phases it falls (measured at 4.85 s, 249 QP failures). (~60 CPU-s: 2 walks
+    through the CLI.)"""
+    out = tmp_path / "sweep"
+    assert main(["sweep", "blind", "--step-heights=4", "--block-ranges=", "--detection", "both", "--walk-steps", "5",
+                 "--out", str(out), "--quiet"]) == 0
+    sweep = strict_json.loads((out / "sweep.json").read_text())
+    cells = {c["touchdown_detection"]: c for c in sweep["table"]}
+    assert cells[True]["walked"] == 1 and cells[True]["qp_failures_total"] == 0
+    assert cells[True]["dcm_error_rms_median"] < 7.5e-3  # 3 x the measured 2.5 mm
+    (on,) = [r for r in sweep["runs"] if r["outcome"]["walked"]]
+    assert on["outcome"]["early_touchdowns"] >= 1  # the foot meets the step before its planned touchdown
+    assert cells[False]["walked"] == 0
+    (off,) = [r for r in sweep["runs"] if not r["outcome"]["walked"]]
+    assert off["outcome"]["fell"] and off["outcome"]["fall_time"] < 6.0
