@@ -241,3 +241,24 @@ def test_meshcat_shows_the_mujoco_state():
     message = msgpack.unpackb(meshcat._GetPackedTransform("/drake/illustration/humanoid/pelvis"))
     X = np.array(message["matrix"]).reshape(4, 4).T  # column-major
     np.testing.assert_allclose(X[:3, 3], x[4:7], atol=1e-12)
+
+
+def _sole_heights(result, t0, t1):
+    walk, (t, x) = result.walk, result.logs["state"]
+    context = walk.plant.CreateDefaultContext()
+    heights = []
+    for i in np.where((t > t0) & (t < t1))[0]:
+        walk.plant.SetPositionsAndVelocities(context, walk.model.instance, x[i])
+        heights.append([f.sole_frame.CalcPoseInWorld(context).translation()[2] for f in walk.model.feet])
+    return np.array(heights)
+
+
+@pytest.mark.slow
+def test_standing_soles_sink_as_far_on_both_engines(short_walk):
+    """README: standing still, the soles sink 0.176 mm into the ground on MuJoCo (its default
+    impedance, time constant 8.7 ms) and 0.175 mm on Drake's point contact (settled, 1.5-2 s
+    of a stand), to the printed digits."""
+    mujoco = _sole_heights(short_walk, 0.3, 0.5)
+    assert np.abs(mujoco + 0.176e-3).max() < 0.5e-6
+    drake = run_walk(straight_walk(1, 0.3, 0.19), WalkSettings(start_time=100.0), duration=2.0, progress=False)
+    assert np.abs(_sole_heights(drake, 1.5, 2.0) + 0.175e-3).max() < 0.5e-6
