@@ -94,10 +94,11 @@ def test_known_force_moves_the_contact_ecmp_by_eq10_and_not_the_dcm():
 def test_observer_converges_to_a_constant_force_within_its_settling_time():
     """Standing, an unknown 30 N lateral force on the torso from 1 s, the observer on: its
     force estimate is within 2 % of the force ln(50) / K after the step (its stated 2 %
-    time), and then stays within 2 %."""
+    time), and then stays within 2 %; 1.9 s after the step the DCM error is far under the
+    issue's 3 mm: 3 x the measured 7.7 um."""
     force = np.array([0.0, 30.0, 0.0])
     settings = WalkSettings(start_time=100.0, external_force_observer=True)
-    result = run_walk(STAND, settings, duration=1.6, progress=False, pushes=[Push(1.0, 5.0, tuple(force))])
+    result = run_walk(STAND, settings, duration=3.0, progress=False, pushes=[Push(1.0, 5.0, tuple(force))])
     t, est = result.logs["external_wrench_estimate"]
     K = settings.external_force_observer_bandwidth
     after = t >= 1.0 + settling_time(K) + 2e-3  # + the sampled contact results and the state's tick
@@ -107,6 +108,9 @@ def test_observer_converges_to_a_constant_force_within_its_settling_time():
     before = (t > 0.5) & (t < 1.0)
     assert np.abs(est[before, 3:]).max() < 0.05  # no force: the estimate stays near zero (measured < 1e-3 N)
     assert result.summary["external_force_estimate_rms_error"] < 5.0
+    td, xi_d = result.logs["dcm_desired"]
+    _, xi = result.logs["dcm"]
+    assert np.linalg.norm(xi - xi_d, axis=1)[td >= 2.9].max() < 2.3e-5
 
 
 def test_a_payload_changes_the_plant_mass_and_not_the_controllers():
@@ -253,3 +257,21 @@ def test_with_the_observer_a_payload_leaves_only_its_cog_height():
     assert np.linalg.norm(controller_offset) < 2e-5  # 3 x the measured 6.1 um
     assert np.linalg.norm(true_offset[:2]) < 5e-3
     np.testing.assert_allclose(true_offset, e40, atol=2e-5)  # 3 x the measured 6.1 um (x: 0.214 vs 0.208 mm)
+
+
+def test_the_external_force_figure_draws_every_series(tmp_path):
+    """The figure of ``python -m dcm_drake.experiments.external_forces --plot``: a PNG with
+    one line per pull run, per carry run and per prediction (drawn from synthetic series)."""
+    from matplotlib.image import imread
+
+    from dcm_drake.visualization.external_force_plots import ErrorSeries, plot_external_forces
+
+    t = np.linspace(0.0, 10.0, 201)
+    e = np.column_stack([np.zeros_like(t), 0.05 * np.sin(t), -0.07 * (1.0 - np.exp(-t))])
+    pull = [ErrorSeries("unknown", t, e, 8.19), ErrorSeries("observer", t, e / 10), ErrorSeries("known", t, e / 20)]
+    carry = [ErrorSeries("no observer", t, e), ErrorSeries("observer", t, -e / 9)]
+    path = tmp_path / "f.png"
+    plot_external_forces(pull, (3.0, 7.0), carry, {"(40) + (43)": -0.075, "(40)": 0.0082}, path)
+    image = imread(path)
+    assert image.shape[0] > 400 and image.shape[1] > 1000  # 13 x 4.6 in at 110 dpi
+    assert image[..., :3].std() > 0.05  # not blank

@@ -22,6 +22,7 @@ from dcm_drake.formats import strict_json
 from dcm_drake.runtime.summary import strict_json_summary
 from dcm_drake.scenario.files import load_scenario
 from dcm_drake.scenario.setup import walk_setup
+from dcm_drake.visualization.external_force_plots import ErrorSeries, plot_external_forces
 
 LATERAL = [0.0, 30.0, 0.0]
 
@@ -151,8 +152,10 @@ def true_dcm(walk, logs) -> tuple[np.ndarray, np.ndarray]:
     return t, out
 
 
-def run_case(name: str) -> dict:
-    """Run case ``name``: the walk's summary figures and the case's own."""
+def run_case(name: str, series: dict | None = None) -> dict:
+    """Run case ``name``: the walk's summary figures and the case's own. With ``series`` (a
+    dict), ``series[name]`` gets the :class:`ErrorSeries` of the controller's DCM error and,
+    for the carry cases, ``series[name + "_true"]`` that of the simulated robot's DCM."""
     setup = walk_setup(case_scenario(name), where=f"case {name}")
     result = setup.run(progress=False)
     walk, logs, summary = result.walk, result.logs, result.summary
@@ -178,7 +181,26 @@ def run_case(name: str) -> dict:
         row["steady_dcm_offset_controller"] = (dcm - dcm_d)[last].mean(axis=0).tolist()  # the model's DCM
         row["steady_dcm_offset_true"] = (xi - dcm_d)[last].mean(axis=0).tolist()  # the simulated robot's
         row.update(_carry_prediction(walk, logs, b))
+        if series is not None:
+            series[name + "_true"] = ErrorSeries(name, tt, xi - dcm_d, summary.get("fall_time"))
+    if series is not None:
+        series[name] = ErrorSeries(name, t, dcm - dcm_d, summary.get("fall_time"))
     return row
+
+
+#: the runs of the figure (``--plot``): the pull three ways and the carry two ways
+PLOT_CASES = ("pull_unknown", "pull_observer", "pull_known", "carry_unknown", "carry_observer")
+
+
+def plot(path: str | Path, series: dict, rows: dict) -> None:
+    """The figure of :data:`PLOT_CASES` from their ``series`` and ``rows`` (``run_case``)."""
+    pull = [ErrorSeries(label, series[c].t, series[c].e, series[c].end) for c, label in
+            (("pull_unknown", "unknown"), ("pull_observer", "observer estimates it"), ("pull_known", "known: true"))]
+    carry = [ErrorSeries(label, series[c + "_true"].t, series[c + "_true"].e) for c, label in
+             (("carry_unknown", "no observer"), ("carry_observer", "observer"))]
+    predictions = {"(40) + (43)": rows["carry_unknown"]["prediction"][2],
+                   "(40) alone: the payload's CoM height": rows["carry_observer"]["eq40_prediction"][2]}
+    plot_external_forces(pull, (3.0, 7.0), carry, predictions, Path(path))
 
 
 def _carry_prediction(walk, logs, b: float) -> dict:
@@ -205,18 +227,25 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="python -m dcm_drake.experiments.external_forces", description=__doc__)
     parser.add_argument("cases", nargs="+", help=f"case names ({', '.join(CASES)}) or 'all'")
     parser.add_argument("--out", help="write the rows as one JSON document here")
+    parser.add_argument("--plot", metavar="PNG", help=f"also run {', '.join(PLOT_CASES)} (if not among the "
+                        "cases) and draw their DCM errors into this PNG")
     args = parser.parse_args(argv)
     names = list(CASES) if args.cases == ["all"] else args.cases
+    if args.plot:
+        names += [c for c in PLOT_CASES if c not in names]
     unknown = [n for n in names if n not in CASES]
     if unknown:
         parser.error(f"unknown cases {unknown}; known: {list(CASES)}")
-    rows = []
+    rows, series = [], {}
     for name in names:
-        row = run_case(name)
+        row = run_case(name, series if args.plot else None)
         rows.append(row)
         print(strict_json.dumps(strict_json_summary(row), indent=None), flush=True)
     if args.out:
         strict_json.write_json(args.out, [strict_json_summary(r) for r in rows], indent=1)
+    if args.plot:
+        plot(args.plot, series, {r["case"]: r for r in rows})
+        print(f"wrote {args.plot}")
     return 0
 
 
