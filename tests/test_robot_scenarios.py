@@ -207,10 +207,17 @@ def _walk_cli(tmp_path, *args):
     return status, summary
 
 
-def _accept(summary, mass, n_steps):
+# README (Your own robot): DCM error rms and largest foothold error [mm] of each command.
+README_ROBOT_WALKS = {"talos": (0.35, 0.08), "g1": (2.04, 0.07), "talos-stairs": (8.44, 0.37)}
+
+
+def _accept(summary, mass, n_steps, readme):
+    """Walked every step without a QP failure or a landing harder than 3 m g, the DCM error
+    and the footholds within 3 x the README's figures."""
+    dcm_rms_mm, foothold_mm = README_ROBOT_WALKS[readme]
     assert not summary["fell"] and summary["steps_completed"] == n_steps
-    assert summary["dcm_error_rms"] < 0.01
-    assert summary["foothold_error_max"] < 0.01
+    assert 1e3 * summary["dcm_error_rms"] < 3 * dcm_rms_mm, summary["dcm_error_rms"]
+    assert 1e3 * summary["foothold_error_max"] < 3 * foothold_mm, summary["foothold_error_max"]
     assert summary["qp_failures"] == 0
     assert summary["max_foot_force_jump_N"] < 3 * mass * 9.81
 
@@ -221,7 +228,7 @@ def test_public_robots_walk_flat(tmp_path, robot, mass):
     require_example_robot_data()
     status, summary = _walk_cli(tmp_path, "flat", "--robot", robot)
     assert status == 0
-    _accept(summary, mass, 10)
+    _accept(summary, mass, 10, robot)
 
 
 @pytest.mark.slow
@@ -231,7 +238,7 @@ def test_talos_walks_the_fig17_stairs(tmp_path):
     # 18 cm lower tread without a hard landing with its CoM at 0.72 m (README).
     status, summary = _walk_cli(tmp_path, "stairs", "--robot", "talos", "--set", "controller.delta_z_vrp=0.72")
     assert status == 0
-    _accept(summary, 90.27, 11)
+    _accept(summary, 90.27, 11, "talos-stairs")
 
 
 def _robot_init_draft(tmp_path, name: str, urdf: str, srdf: str | None = None) -> Path:
