@@ -211,5 +211,10 @@ def test_toe_off_lengthens_the_longest_step_by_20_percent():
     else:
         pytest.fail("flat-footed CDS walked every length up to 1 m: extend the search")
     assert longest is not None, "flat-footed CDS fell at 0.5 m steps"
-    toe_off = math.ceil(120.0 * longest - 1e-9) / 100.0  # 1.2 x, rounded up to the cm
+    assert longest == 0.65  # README: flat-footed CDS walks steps up to 0.65 m
+    # README: heel-to-toe with toe-off walks steps up to 0.80 m (in the 5 cm increments of
+    # diagrams/long_steps.py), at least 1.2 x the flat-footed longest
+    toe_off = 0.80
+    assert toe_off >= math.ceil(120.0 * longest - 1e-9) / 100.0  # 1.2 x, rounded up to the cm
     assert not run_one(("ht", True, toe_off, settings))["fell"], (longest, toe_off)
+    assert run_one(("ht", True, toe_off + 0.05, settings))["fell"]
