@@ -37,3 +37,32 @@ def standing_robot():
     plant.SetPositions(ctx, q0)
     return dict(plant=plant, model=model, plan=plan, q0=q0, x0=np.concatenate([q0, np.zeros(model.nv)]),
                 com=plant.CalcCenterOfMassPositionInWorld(ctx), mass=plant.CalcTotalMass(ctx))
+
+
+# ---- scheduling on the README's two workers (python -m pytest -n 2) -------------------------
+# xdist's default "load" scheduling hands tests out in collection order, so the long walks of
+# the modules collected last kept one worker busy while the other idled (measured: the workers
+# used 89 % of their 2 x 29 minutes). The heaviest modules go first (their wall time in a
+# 2-worker run, seconds: only the order matters, a stale figure costs no correctness), each
+# module's tests kept together in their order (module fixtures), and an idle worker steals
+# half of the other's queue.
+MODULE_COST_S = {
+    "tests/test_sweeps.py": 1223, "tests/test_walk.py": 767, "tests/test_mujoco_walks.py": 474,
+    "tests/test_robot_scenarios.py": 440, "tests/test_walk_anywhere.py": 215, "tests/test_step_adjustment.py": 112,
+    "tests/test_pip.py": 108, "tests/test_humanoid_robustness.py": 81, "tests/test_step_adjustment_reference.py": 50,
+    "tests/test_blind_sweep.py": 55, "tests/test_external_forces.py": 40, "tests/test_systems.py": 37,
+    "tests/test_state_estimation.py": 34, "tests/test_sensing.py": 31, "tests/test_steering.py": 29,
+}
+
+
+def pytest_collection_modifyitems(config, items):
+    first = {}
+    for i, item in enumerate(items):
+        first.setdefault(item.nodeid.split("::")[0], i)
+    items.sort(key=lambda item: (-MODULE_COST_S.get(item.nodeid.split("::")[0], 0), first[item.nodeid.split("::")[0]]))
+
+
+def pytest_xdist_make_scheduler(config, log):
+    from xdist.scheduler import WorkStealingScheduling
+
+    return WorkStealingScheduling(config, log)
