@@ -55,11 +55,15 @@ MODULE_COST_S = {
 }
 
 
+def _module(item) -> str:
+    return item.nodeid.split("::")[0]
+
+
 def pytest_collection_modifyitems(config, items):
     first = {}
     for i, item in enumerate(items):
-        first.setdefault(item.nodeid.split("::")[0], i)
-    items.sort(key=lambda item: (-MODULE_COST_S.get(item.nodeid.split("::")[0], 0), first[item.nodeid.split("::")[0]]))
+        first.setdefault(_module(item), i)
+    items.sort(key=lambda item: (-MODULE_COST_S.get(_module(item), 0), first[_module(item)]))
 
 
 def pytest_xdist_make_scheduler(config, log):

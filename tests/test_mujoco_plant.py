@@ -14,7 +14,7 @@ from dcm_drake.builders.humanoid_walk import build_humanoid_walk
 from dcm_drake.core.footstep_plan import straight_walk
 from dcm_drake.core.settings import WalkSettings
 from dcm_drake.robots.config import load_robot_config
-from dcm_drake.robots.model import RobotModel
+from dcm_drake.robots.model import RobotModel, sole_poses
 from dcm_drake.robots.plant_setup import add_ground, add_robot
 from dcm_drake.runtime.walk import run_walk
 
@@ -249,7 +249,7 @@ def _sole_heights(result, t0, t1):
     heights = []
     for i in np.where((t > t0) & (t < t1))[0]:
         walk.plant.SetPositionsAndVelocities(context, walk.model.instance, x[i])
-        heights.append([f.sole_frame.CalcPoseInWorld(context).translation()[2] for f in walk.model.feet])
+        heights.append([X.translation()[2] for X in sole_poses(walk.plant, walk.model, context)])
     return np.array(heights)
 
 

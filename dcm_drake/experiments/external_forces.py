@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import sys
 import tempfile
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -194,9 +195,9 @@ PLOT_CASES = ("pull_unknown", "pull_observer", "pull_known", "carry_unknown", "c
 
 def plot(path: str | Path, series: dict, rows: dict) -> None:
     """The figure of :data:`PLOT_CASES` from their ``series`` and ``rows`` (``run_case``)."""
-    pull = [ErrorSeries(label, series[c].t, series[c].e, series[c].end) for c, label in
+    pull = [replace(series[c], label=label) for c, label in
             (("pull_unknown", "unknown"), ("pull_observer", "observer estimates it"), ("pull_known", "known: true"))]
-    carry = [ErrorSeries(label, series[c + "_true"].t, series[c + "_true"].e) for c, label in
+    carry = [replace(series[c + "_true"], label=label) for c, label in
              (("carry_unknown", "no observer"), ("carry_observer", "observer"))]
     predictions = {"(40) + (43)": rows["carry_unknown"]["prediction"][2],
                    "(40) alone: the payload's CoM height": rows["carry_observer"]["eq40_prediction"][2]}
