@@ -207,17 +207,19 @@ def _walk_cli(tmp_path, *args):
     return status, summary
 
 
-# README (Your own robot): DCM error rms and largest foothold error [mm] of each command.
-README_ROBOT_WALKS = {"talos": (0.35, 0.08), "g1": (2.04, 0.07), "talos-stairs": (8.44, 0.37)}
+# README (Your own robot): DCM error rms and max, largest foothold error [mm] of each command.
+README_ROBOT_WALKS = {"talos": (0.35, 1.99, 0.08), "g1": (2.04, 5.51, 0.07), "talos-stairs": (8.44, 39.2, 0.37)}
 
 
 def _accept(summary, mass, n_steps, readme=None):
     """Walked every step without a QP failure or a landing harder than 3 m g, the DCM error
     and the footholds within 3 x the README's figures of the ``readme`` row; without one (a
     ``robot init`` draft, for which the README claims only that it walks) within 1 cm."""
-    dcm_rms_mm, foothold_mm = README_ROBOT_WALKS[readme] if readme else (10.0 / 3, 10.0 / 3)
+    dcm_rms_mm, dcm_max_mm, foothold_mm = README_ROBOT_WALKS[readme] if readme else (10.0 / 3, None, 10.0 / 3)
     assert not summary["fell"] and summary["steps_completed"] == n_steps
     assert 1e3 * summary["dcm_error_rms"] < 3 * dcm_rms_mm, summary["dcm_error_rms"]
+    if dcm_max_mm is not None:
+        assert 1e3 * summary["dcm_error_max"] < 3 * dcm_max_mm, summary["dcm_error_max"]
     assert 1e3 * summary["foothold_error_max"] < 3 * foothold_mm, summary["foothold_error_max"]
     assert summary["qp_failures"] == 0
     assert summary["max_foot_force_jump_N"] < 3 * mass * 9.81
